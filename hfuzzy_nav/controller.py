@@ -1,0 +1,111 @@
+"""Controller presets: a YAML file (optionally extending another) turned into
+the hierarchy's parts, the odometry, the FS and the PFLC/PFAC."""
+from pathlib import Path
+
+from .config import Section, config_dir, deep_merge, load_yaml, set_dotted
+from .errors import ConfigError
+from .odometry import INTEGRATIONS, DeadReckoning
+from .rules import build_system, load_tables
+from .steering import FuzzySteering
+from .velocity_control import VelocityController, VelocityLoop
+
+BUILTIN_PRESETS = ('paper', 'enhanced')
+TOP_KEYS = {'extends', 'description', 'sample_time_s', 'rules_file', 'odometry', 'steering',
+            'velocity_loops'}
+LOOP_KEYS = {
+    'linear': ('feedforward_gain_V_per_mps', 'output_scale_V', 'error_scale_mps',
+               'error_change_scale_mps', 'integral_gain_V_per_m'),
+    'angular': ('feedforward_gain_V_per_radps', 'output_scale_V', 'error_scale_radps',
+                'error_change_scale_radps', 'integral_gain_V_per_rad'),
+}
+
+
+def preset_path(name_or_path):
+    """A built-in preset's file, or the path given."""
+    if name_or_path in BUILTIN_PRESETS:
+        return config_dir() / 'controllers' / f'{name_or_path}.yaml'
+    path = Path(name_or_path)
+    if path.suffix not in ('.yaml', '.yml'):
+        raise ConfigError('--controller', name_or_path,
+                          f'unknown controller; use one of {", ".join(BUILTIN_PRESETS)} '
+                          'or a path to a preset .yaml')
+    return path
+
+
+def load_preset_dict(path, _seen=()):
+    """The preset's mapping with its `extends` chain merged in."""
+    path = Path(path).resolve()
+    if path in _seen:
+        raise ConfigError(path, 'extends', 'circular extends chain')
+    data = load_yaml(path)
+    parent = data.pop('extends', None)
+    if parent is not None:
+        if not isinstance(parent, str):
+            raise ConfigError(path, 'extends', 'must be a file name')
+        base = load_preset_dict(path.parent / parent, _seen + (path,))
+        data = deep_merge(base, data)
+    return data
+
+
+class ControllerPreset:
+    """A validated preset. Build the parts with the make_* methods."""
+
+    def __init__(self, data, source):
+        self.data, self.source = data, str(source)
+        sec = Section(data, self.source)
+        sec.check_known(TOP_KEYS)
+        self.name = Path(self.source).stem
+        self.description = str(data.get('description', ''))
+        self.sample_time_s = sec.number('sample_time_s', low=1e-4, high=1.0)
+        rules_file = sec.raw('rules_file')
+        rules_path = Path(rules_file)
+        if not rules_path.is_absolute():
+            rules_path = config_dir() / rules_path
+        self.rules_source = str(rules_path)
+        self.tables = load_tables(load_yaml(rules_path), self.rules_source)
+        for needed in ('fuzzy_steering', 'velocity_loop'):
+            if needed not in self.tables:
+                raise ConfigError(self.rules_source, needed, 'missing rule table')
+        odo = sec.section('odometry')
+        odo.check_known({'integration'})
+        self.odometry_integration = odo.choice('integration', INTEGRATIONS)
+        st = sec.section('steering')
+        st.check_known({'inference', 'inputs', 'outputs', 'lookahead_m', 'feedforward'})
+        self.lookahead_m = st.number('lookahead_m', low=0.0, high=5.0)
+        self.steering_feedforward = st.boolean('feedforward')
+        self.steering_system = build_system(self.tables['fuzzy_steering'], st.section('inputs'),
+                                            st.section('outputs'), st.raw('inference'))
+        vl = sec.section('velocity_loops')
+        vl.check_known({'inference', 'inputs', 'outputs', 'linear', 'angular'})
+        self.loop_system = build_system(self.tables['velocity_loop'], vl.section('inputs'),
+                                        vl.section('outputs'), vl.raw('inference'))
+        self.loops = {}
+        for loop, keys in LOOP_KEYS.items():
+            ls = vl.section(loop)
+            ls.check_known(set(keys))
+            k, c, e, d, ki = keys
+            self.loops[loop] = dict(feedforward_gain=ls.number(k, low=0.0),
+                                    output_scale_V=ls.number(c, low=0.0),
+                                    error_scale=ls.positive(e),
+                                    error_change_scale=ls.positive(d),
+                                    integral_gain=ls.number(ki, low=0.0))
+
+    def make_steering(self):
+        return FuzzySteering(self.steering_system, self.lookahead_m, self.steering_feedforward)
+
+    def make_velocity_controller(self, supply_V):
+        loops = {name: VelocityLoop(self.loop_system, sample_time_s=self.sample_time_s, **kw)
+                 for name, kw in self.loops.items()}
+        return VelocityController(loops['linear'], loops['angular'], supply_V)
+
+    def make_odometry(self, wheel_radius_m, half_track_m, **pose):
+        return DeadReckoning(wheel_radius_m, half_track_m, self.odometry_integration, **pose)
+
+
+def load_preset(name_or_path='paper', overrides=()):
+    """A ControllerPreset; overrides are (dotted key parts, value) pairs."""
+    path = preset_path(name_or_path)
+    data = load_preset_dict(path)
+    for parts, value in overrides:
+        set_dotted(data, parts, value)
+    return ControllerPreset(data, path)

@@ -1,0 +1,186 @@
+"""Rigid-body dynamics (eqs 13-16) and DC motors (eqs 17-18) of the
+differential-drive robot, stepped exactly over its linear part.
+
+State: body velocities v (m/s), w (rad/s), armature currents i_l, i_r (A),
+distance travelled s (m) and heading theta (rad), plus x, y and the wheel
+angles. The linear part (inertia, back-EMF, resistance, inductance, viscous
+friction) is integrated by its matrix exponential, with the voltages
+linear over a step (first-order hold; a zero-order hold is the special case
+of equal end voltages). The rest (the m_c d terms of Cbar, Coulomb
+friction, slope, disturbance) enters as a force input that is linear over
+the step too, from a predictor-corrector pass: second-order accurate, and
+stable at any step however stiff the motors' L_a/R_a.
+"""
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.linalg import expm
+
+GRAVITY_MPS2 = 9.80665
+
+
+@dataclass
+class PlantState:
+    t_s: float = 0.0
+    x_m: float = 0.0
+    y_m: float = 0.0
+    theta_rad: float = 0.0
+    v_mps: float = 0.0
+    w_radps: float = 0.0
+    left_A: float = 0.0
+    right_A: float = 0.0
+    left_wheel_rad: float = 0.0
+    right_wheel_rad: float = 0.0
+
+
+def continuous_model(robot):
+    """(A, B) of z' = A z + B q, z = [v, w, i_l, i_r, s, theta],
+    q = [u_l, u_r, F_n, T_n] (voltages, then nonlinear force and torque)."""
+    r, b = robot.wheel_radius_m, robot.half_track_m
+    m1 = robot.total_mass_kg + 2.0 * robot.wheel_axle_inertia_kgm2 / r ** 2
+    m2 = robot.total_inertia_kgm2 + 2.0 * b ** 2 * robot.wheel_axle_inertia_kgm2 / r ** 2
+    beta = (2.0 if robot.bbar_convention == 'paper_printed' else 1.0) / r
+    rho_l = 1.0 / (r * (1.0 - robot.left_slip_ratio))   # wheel rad per m of ground travel
+    rho_r = 1.0 / (r * (1.0 - robot.right_slip_ratio))
+    kl = robot.gear_ratio * robot.left_motor.back_emf_constant_Vs_per_rad
+    kr = robot.gear_ratio * robot.right_motor.back_emf_constant_Vs_per_rad
+    cv = robot.viscous_friction_Nms_per_rad
+    ll, lr = robot.left_motor.armature_inductance_H, robot.right_motor.armature_inductance_H
+    rl, rr = robot.left_motor.armature_resistance_ohm, robot.right_motor.armature_resistance_ohm
+    # Wheel speeds as rows over (v, w): phi_l' = rho_l (v - b w), phi_r' = rho_r (v + b w).
+    pl = np.array([rho_l, -rho_l * b])
+    pr = np.array([rho_r, rho_r * b])
+    a = np.zeros((6, 6))
+    # Wheel torques tau = r_g K i - c_v phi'; F = beta (tau_l + tau_r), T = beta b (tau_r - tau_l).
+    a[0, :2] = -beta * cv * (pl + pr) / m1
+    a[0, 2], a[0, 3] = beta * kl / m1, beta * kr / m1
+    a[1, :2] = -beta * b * cv * (pr - pl) / m2
+    a[1, 2], a[1, 3] = -beta * b * kl / m2, beta * b * kr / m2
+    a[2, :2] = -kl * pl / ll
+    a[2, 2] = -rl / ll
+    a[3, :2] = -kr * pr / lr
+    a[3, 3] = -rr / lr
+    a[4, 0] = 1.0
+    a[5, 1] = 1.0
+    bm = np.zeros((6, 4))
+    bm[2, 0], bm[3, 1] = 1.0 / ll, 1.0 / lr
+    bm[0, 2], bm[1, 3] = 1.0 / m1, 1.0 / m2
+    return a, bm
+
+
+def discretise(a, bm, step_s):
+    """Phi, Gamma0, Gamma1 of z(h) = Phi z0 + Gamma0 q0 + Gamma1 (q1 - q0)
+    for an input q linear over the step."""
+    n, m = bm.shape
+    big = np.zeros((n + 2 * m, n + 2 * m))
+    big[:n, :n] = a * step_s
+    big[:n, n:n + m] = bm * step_s
+    big[n:n + m, n + m:] = np.eye(m)
+    e = expm(big)
+    return e[:n, :n], e[:n, n:n + m], e[:n, n + m:]
+
+
+class DiffDrivePlant:
+    """The robot: voltages in, pose, velocities, currents and wheel angles out."""
+
+    def __init__(self, robot, state=None):
+        self.robot = robot
+        self.state = state or PlantState()
+        self.step_s = robot.plant_step_s
+        a, bm = continuous_model(robot)
+        self._a, self._bm = a, bm
+        phi, g0, g1 = discretise(a, bm, self.step_s)
+        self._phi = [tuple(map(float, row)) for row in phi]
+        self._g0 = [tuple(map(float, row)) for row in g0]
+        self._g1 = [tuple(map(float, row)) for row in g1]
+        r, b = robot.wheel_radius_m, robot.half_track_m
+        self._b = b
+        self._rho_l = 1.0 / (r * (1.0 - robot.left_slip_ratio))
+        self._rho_r = 1.0 / (r * (1.0 - robot.right_slip_ratio))
+        self._beta = (2.0 if robot.bbar_convention == 'paper_printed' else 1.0) / r
+        self._mcd = robot.carried_mass_kg * robot.com_offset_m
+        self._coulomb = robot.coulomb_friction_Nm
+        self._coulomb_eps = robot.coulomb_smoothing_radps
+        self._slope_force = robot.total_mass_kg * GRAVITY_MPS2 * math.sin(robot.slope_rad)
+        self._slope_torque = self._mcd * GRAVITY_MPS2 * math.sin(robot.slope_rad)
+        self._downhill = robot.slope_downhill_direction_rad
+        self._dist_f = robot.disturbance_force_N
+        self._dist_t = robot.disturbance_torque_Nm
+        self._dist_omega = 2.0 * math.pi * robot.disturbance_frequency_hz
+        self.supply_V = robot.supply_voltage_V
+
+    def saturate(self, volts):
+        s = self.supply_V
+        return -s if volts < -s else s if volts > s else volts
+
+    def nonlinear_inputs(self, v, w, theta, t):
+        """(F_n, T_n): the Cbar terms, Coulomb friction, slope and disturbance."""
+        force = self._mcd * w * w
+        torque = -self._mcd * w * v
+        if self._coulomb:
+            b = self._b
+            cl = self._coulomb * math.tanh(self._rho_l * (v - b * w) / self._coulomb_eps)
+            cr = self._coulomb * math.tanh(self._rho_r * (v + b * w) / self._coulomb_eps)
+            force -= self._beta * (cl + cr)
+            torque -= self._beta * b * (cr - cl)
+        if self._slope_force:
+            rel = self._downhill - theta
+            force += self._slope_force * math.cos(rel)
+            torque += self._slope_torque * math.sin(rel)
+        if self._dist_f or self._dist_t:
+            phase = self._dist_omega * t
+            force += self._dist_f * math.sin(phase)
+            torque += self._dist_t * math.sin(phase + 1.0)
+        return force, torque
+
+    def step(self, left_V, right_V, left_end_V=None, right_end_V=None):
+        """Advance one plant step with the voltages (saturated to the supply);
+        with end voltages given, the voltage ramps linearly over the step."""
+        ul0, ur0 = self.saturate(left_V), self.saturate(right_V)
+        dl = 0.0 if left_end_V is None else self.saturate(left_end_V) - ul0
+        dr = 0.0 if right_end_V is None else self.saturate(right_end_V) - ur0
+        st = self.state
+        v, w, il, ir, th = st.v_mps, st.w_radps, st.left_A, st.right_A, st.theta_rad
+        h = self.step_s
+        f0, t0 = self.nonlinear_inputs(v, w, th, st.t_s)
+        z = (v, w, il, ir, 0.0, th)
+        q = (ul0, ur0, f0, t0)
+        out = []
+        for prow, grow, g1row in zip(self._phi, self._g0, self._g1):
+            acc = (prow[0] * v + prow[1] * w + prow[2] * il + prow[3] * ir + prow[5] * th
+                   + grow[0] * q[0] + grow[1] * q[1] + grow[2] * q[2] + grow[3] * q[3])
+            if dl or dr:
+                acc += g1row[0] * dl + g1row[1] * dr
+            out.append(acc)
+        # Corrector: the nonlinear force taken linear between the start and the predicted end.
+        f1, t1 = self.nonlinear_inputs(out[0], out[1], out[5], st.t_s + h)
+        df, dt = f1 - f0, t1 - t0
+        g1 = self._g1
+        v1, w1, il1, ir1, ds, th1 = (o + g1[k][2] * df + g1[k][3] * dt for k, o in enumerate(out))
+        dth = th1 - th
+        half = 0.5 * dth
+        chord = math.sin(half) / half if abs(half) > 1e-9 else 1.0
+        heading = th + half
+        st.x_m += ds * chord * math.cos(heading)
+        st.y_m += ds * chord * math.sin(heading)
+        st.theta_rad = th1
+        st.v_mps, st.w_radps, st.left_A, st.right_A = v1, w1, il1, ir1
+        st.left_wheel_rad += self._rho_l * (ds - self._b * dth)
+        st.right_wheel_rad += self._rho_r * (ds + self._b * dth)
+        st.t_s += h
+        return st
+
+    def wheel_speeds_radps(self):
+        st = self.state
+        b = self._b
+        return self._rho_l * (st.v_mps - b * st.w_radps), self._rho_r * (st.v_mps + b * st.w_radps)
+
+    def derivatives(self, t, y, voltage_fn):
+        """Right-hand side of the full model for an independent integrator
+        (tests): y = [v, w, i_l, i_r, s, theta, x, y]."""
+        v, w, _, _, _, th = y[:6]
+        ul, ur = voltage_fn(t)
+        f, tq = self.nonlinear_inputs(v, w, th, t)
+        dz = self._a @ np.asarray(y[:6]) + self._bm @ np.array([self.saturate(ul), self.saturate(ur), f, tq])
+        return np.concatenate([dz, [v * math.cos(th), v * math.sin(th)]])
