@@ -3,7 +3,8 @@
 # functions' vertices, the output scales, K_i, C_i, Ts or the input scaling;
 # the values below are this project's choices (README: "What the paper
 # leaves open"). Angles in rad: 0.2618 = pi/12, 0.7854 = pi/4,
-# 1.5708 = pi/2, 3.1416 = pi.
+# 1.5708 = pi/2, 3.1416 = pi. Tuned so that the S-curve and left turn
+# land where the paper's simulation column does (README).
 description: the hierarchical fuzzy controller as published
 sample_time_s: 0.01                 # Ts of odometry, FS, PFLC and PFAC
 rules_file: rules/paper_rules.yaml  # relative to config/
@@ -25,15 +26,15 @@ steering:                           # FS, Table 2
       universe: [-3.1416, 3.1416]
       terms:
         NB: [-3.1416, -1.5708, -0.7854]
-        NM: [-1.5708, -0.7854, -0.2618]
-        NS: [-0.7854, -0.2618, 0.0]
-        ZE: [-0.2618, 0.0, 0.2618]
-        PS: [0.0, 0.2618, 0.7854]
-        PM: [0.2618, 0.7854, 1.5708]
+        NM: [-1.5708, -0.7854, -0.15]
+        NS: [-0.7854, -0.15, 0.0]
+        ZE: [-0.15, 0.0, 0.15]
+        PS: [0.0, 0.15, 0.7854]
+        PM: [0.15, 0.7854, 1.5708]
         PB: [0.7854, 1.5708, 3.1416]
   outputs:                          # equally spaced centres over the range
     v_d: {terms: [ZE, PS, PM, PB], range: [0.0, 1.2]}                 # m/s
-    w_d: {terms: [NB, NM, NS, ZE, PS, PM, PB], range: [-2.4, 2.4]}    # rad/s
+    w_d: {terms: [NB, NM, NS, ZE, PS, PM, PB], range: [-1.0, 1.0]}    # rad/s
   lookahead_m: 0.0                  # enhanced: steer at a point ahead of the reference
   feedforward: false                # enhanced: add the reference's (v_r, w_r)
 
