@@ -111,6 +111,16 @@ def unflatten(flat):
     return out
 
 
+def finite_number(source, key, value):
+    """`value` as a finite float, or a ConfigError naming `key`."""
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ConfigError(source, key, f'expected a number, got {value!r}')
+    value = float(value)
+    if not math.isfinite(value):
+        raise ConfigError(source, key, f'expected a finite number, got {value}')
+    return value
+
+
 class Section:
     """Typed, validated access to one mapping of a config file.
 
@@ -142,12 +152,7 @@ class Section:
         return self.data[name]
 
     def number(self, name, default=..., low=None, high=None, low_open=False):
-        value = self.raw(name, default)
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise ConfigError(self.source, self.key(name), f'expected a number, got {value!r}')
-        value = float(value)
-        if not math.isfinite(value):
-            raise ConfigError(self.source, self.key(name), f'expected a finite number, got {value}')
+        value = finite_number(self.source, self.key(name), self.raw(name, default))
         if low is not None and (value < low or (low_open and value == low)):
             op = '>' if low_open else '>='
             raise ConfigError(self.source, self.key(name), f'must be {op} {low}, got {value}')

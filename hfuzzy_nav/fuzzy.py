@@ -6,10 +6,9 @@ Two evaluation paths share one set of numbers and one summation order, so
 they agree bit for bit: `evaluate` (scalar, for control loops: only the
 active terms are visited) and `evaluate_batch` (numpy, arrays of inputs).
 """
-import math
-
 import numpy as np
 
+from .config import finite_number as _finite
 from .errors import ConfigError
 
 INFERENCE_METHODS = ('min', 'product')
@@ -198,11 +197,3 @@ def equally_spaced_centres(terms, low, high):
     step = (high - low) / (len(terms) - 1)
     return {t: low + k * step for k, t in enumerate(terms)}
 
-
-def _finite(source, key, value):
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(source, key, f'expected a number, got {value!r}')
-    value = float(value)
-    if not math.isfinite(value):
-        raise ConfigError(source, key, f'expected a finite number, got {value}')
-    return value

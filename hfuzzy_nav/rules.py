@@ -1,6 +1,6 @@
 """Rule tables in YAML that read like the paper's Tables 1 and 2, and the
 fuzzy systems built from a table plus a controller preset's terms."""
-from .config import Section
+from .config import Section, finite_number
 from .errors import ConfigError
 from .fuzzy import FuzzySystem, RuleTable, TermSet, equally_spaced_centres
 
@@ -76,7 +76,7 @@ def build_system(table, inputs_section, outputs_section, inference):
             raw = sec.raw('centres')
             if not isinstance(raw, dict):
                 raise ConfigError(src, sec.key('centres'), 'must map term names to centres')
-            centres[out] = {t: Section(raw, src, sec.key('centres.')).number(t) for t in raw}
+            centres[out] = {t: finite_number(src, sec.key(f'centres.{t}'), v) for t, v in raw.items()}
         else:
             sec.check_known({'terms', 'range'})
             terms = sec.raw('terms')
@@ -85,8 +85,7 @@ def build_system(table, inputs_section, outputs_section, inference):
                 raise ConfigError(src, sec.key('terms'), 'must list at least two term names')
             if not isinstance(rng, list) or len(rng) != 2:
                 raise ConfigError(src, sec.key('range'), 'must be [low, high]')
-            lo = Section({'low': rng[0]}, src, sec.key('range.')).number('low')
-            hi = Section({'high': rng[1]}, src, sec.key('range.')).number('high')
+            lo, hi = (finite_number(src, sec.key('range'), v) for v in rng)
             if not lo < hi:
                 raise ConfigError(src, sec.key('range'), f'low {lo} must be below high {hi}')
             centres[out] = equally_spaced_centres(terms, lo, hi)

@@ -1,10 +1,9 @@
 """Scenario files: a reference (segments and a speed, or velocity
 profiles), an initial pose offset, a duration and plant overrides."""
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .config import Section, config_dir, load_yaml
+from .config import Section, config_dir, finite_number, load_yaml, set_dotted
 from .errors import ConfigError
 from .reference import (PathReference, SegmentPath, TrapezoidSpeed, VelocityProfileReference,
                         arc, line)
@@ -45,7 +44,6 @@ def scenario_path(name_or_path):
 def load_scenario(name_or_path, overrides=()):
     path = scenario_path(name_or_path)
     data = load_yaml(path)
-    from .config import set_dotted  # local: only needed with overrides
     for parts, value in overrides:
         set_dotted(data, parts, value, source='--set scenario')
     return scenario_from_dict(data, str(path))
@@ -60,7 +58,7 @@ def _profile(sec, key):
         ikey = f'{sec.key(key)}[{k}]'
         if not isinstance(item, list) or len(item) != 2:
             raise ConfigError(sec.source, ikey, f'must be [t_s, value], got {item!r}')
-        t, value = (Section({'v': v}, sec.source, ikey).number('v') for v in item)
+        t, value = (finite_number(sec.source, ikey, v) for v in item)
         if points and t <= points[-1][0]:
             raise ConfigError(sec.source, ikey, f'times must increase strictly ({t} after {points[-1][0]})')
         points.append((t, value))
@@ -123,4 +121,3 @@ def scenario_from_dict(data, source):
     return Scenario(name, str(sec.raw('description', '')), reference, duration, initial, plant, source)
 
 
-__all__ = ['Scenario', 'load_scenario', 'scenario_from_dict', 'builtin_scenarios', 'math']

@@ -1,0 +1,132 @@
+"""The fuzzy engine: terms of eq 29, centre average of eq 20, validation."""
+import math
+
+import numpy as np
+import pytest
+
+from hfuzzy_nav.controller import load_preset
+from hfuzzy_nav.errors import ConfigError
+from hfuzzy_nav.fuzzy import FuzzySystem, RuleTable, TermSet
+from hfuzzy_nav.rules import parse_table
+
+TERMS = {'N': [-1.0, -1.0, 0.0], 'Z': [-1.0, 0.0, 1.0], 'P': [0.0, 1.0, 1.0]}
+
+
+def two_by_three(inference='min'):
+    rows = TermSet('a', [-1.0, 1.0], TERMS)
+    cols = TermSet('b', [-1.0, 1.0], TERMS)
+    cells = {(r, c): (f'{r}{c}',) for r in 'NZP' for c in 'NZP'}
+    centres = {'out': {f'{r}{c}': float(3 * i + j) for i, r in enumerate('NZP')
+                       for j, c in enumerate('NZP')}}
+    return FuzzySystem(rows, cols, RuleTable('a', 'b', ['out'], cells), centres, inference)
+
+
+def test_triangle_memberships_follow_eq_29():
+    ts = TermSet('x', [-1.0, 1.0], TERMS)
+    assert dict(ts.active(0.25)) == {1: 0.75, 2: 0.25}
+    assert dict(ts.active(0.0)) == {1: 1.0}
+
+
+def test_shoulders_hold_full_membership_at_the_universe_ends():
+    ts = TermSet('x', [-1.0, 1.0], TERMS)
+    assert dict(ts.active(-1.0)) == {0: 1.0}
+    assert dict(ts.active(5.0)) == {2: 1.0}  # clamped to the universe
+    assert ts.memberships([-7.0])[:, 0].tolist() == [1.0, 0.0, 0.0]
+
+
+def test_centre_average_of_two_active_rules():
+    fs = two_by_three('min')
+    # a = 0.5: Z 0.5, P 0.5; b = 0: Z 1. Rules ZZ (4) and PZ (7) with weight 0.5 each.
+    assert fs.evaluate(0.5, 0.0)[0] == pytest.approx(5.5)
+    fp = two_by_three('product')
+    # a = 0.5, b = 0.5: weights ZZ .25, ZP .25, PZ .25, PP .25 -> mean of 4, 5, 7, 8
+    assert fp.evaluate(0.5, 0.5)[0] == pytest.approx(6.0)
+
+
+@pytest.mark.parametrize('inference', ['min', 'product'])
+def test_scalar_and_batch_paths_agree_bit_for_bit(inference):
+    preset = load_preset('paper', [(['steering', 'inference'], inference),
+                                   (['velocity_loops', 'inference'], inference)])
+    rng = np.random.default_rng(7)
+    for system in (preset.steering_system, preset.loop_system):
+        rows = rng.uniform(system.rows.lo - 1, system.rows.hi + 1, 2000)
+        cols = rng.uniform(system.columns.lo - 1, system.columns.hi + 1, 2000)
+        batch = system.evaluate_batch(rows, cols)
+        scalar = np.array([system.evaluate(r, c) for r, c in zip(rows, cols)]).T
+        for s, b in zip(scalar, batch):
+            assert np.array_equal(s, b)
+
+
+def test_never_nan_anywhere_on_a_dense_grid():
+    preset = load_preset('paper')
+    for system in (preset.steering_system, preset.loop_system):
+        r, c = np.meshgrid(np.linspace(system.rows.lo - 1, system.rows.hi + 1, 301),
+                           np.linspace(system.columns.lo - 1, system.columns.hi + 1, 301))
+        for out in system.evaluate_batch(r, c):
+            assert np.all(np.isfinite(out))
+
+
+def test_vertices_out_of_order_are_rejected_with_the_key():
+    with pytest.raises(ConfigError, match=r'inputs.x.terms.Z: vertices out of order'):
+        TermSet('x', [-1.0, 1.0], dict(TERMS, Z=[0.5, 0.0, 1.0]), 'f.yaml')
+
+
+def test_term_vertices_must_increase_along_the_universe():
+    with pytest.raises(ConfigError, match=r'terms.P: vertex'):
+        TermSet('x', [-1.0, 1.0], {'N': [-1, -1, 0], 'Z': [-1, 0, 1], 'P': [-0.5, -0.2, 1]})
+
+
+def test_a_region_where_no_rule_fires_is_rejected():
+    gap = {'N': [-1.0, -1.0, -0.5], 'Z': [-0.2, 0.0, 1.0], 'P': [0.0, 1.0, 1.0]}
+    with pytest.raises(ConfigError, match=r'no term covers the inputs between -0.5 and -0.2'):
+        TermSet('x', [-1.0, 1.0], gap, 'f.yaml')
+
+
+def test_non_numeric_vertex_is_rejected():
+    with pytest.raises(ConfigError, match=r'terms.Z: expected a number'):
+        TermSet('x', [-1.0, 1.0], dict(TERMS, Z=[-1, 'zero', 1]))
+    with pytest.raises(ConfigError, match=r'finite'):
+        TermSet('x', [-1.0, 1.0], dict(TERMS, Z=[-1, math.nan, 1]))
+
+
+TABLE = {'rows': 'a', 'columns': 'b', 'outputs': ['out'], 'header': ['N', 'Z', 'P'],
+         'table': {'N': ['NN', 'NZ', 'NP'], 'Z': ['ZN', 'ZZ', 'ZP'], 'P': ['PN', 'PZ', 'PP']}}
+
+
+def test_missing_and_extra_cells_are_rejected():
+    short = dict(TABLE, table=dict(TABLE['table'], Z=['ZN', 'ZZ']))
+    with pytest.raises(ConfigError, match=r'rules.yaml: t.table.Z: missing cell'):
+        parse_table(short, 'rules.yaml', 't')
+    long = dict(TABLE, table=dict(TABLE['table'], Z=['ZN', 'ZZ', 'ZP', 'ZQ']))
+    with pytest.raises(ConfigError, match=r't.table.Z: extra cell'):
+        parse_table(long, 'rules.yaml', 't')
+
+
+def test_unknown_consequent_term_is_rejected():
+    from hfuzzy_nav.config import Section
+    from hfuzzy_nav.rules import build_system
+    table = parse_table(dict(TABLE, table=dict(TABLE['table'], P=['PN', 'PZ', 'XX'])), 'r.yaml', 't')
+    inputs = Section({'a': {'universe': [-1, 1], 'terms': TERMS},
+                      'b': {'universe': [-1, 1], 'terms': TERMS}}, 'p.yaml', 'inputs.')
+    names = [f'{r}{c}' for r in 'NZP' for c in 'NZP']
+    outputs = Section({'out': {'terms': names, 'range': [0, 8]}}, 'p.yaml', 'outputs.')
+    with pytest.raises(ConfigError, match=r"r.yaml: table.P.P: unknown out term 'XX'"):
+        build_system(table, inputs, outputs, 'min')
+
+
+def test_unknown_row_term_is_rejected():
+    from hfuzzy_nav.config import Section
+    from hfuzzy_nav.rules import build_system
+    rows = dict(TABLE['table'])
+    rows['Q'] = rows.pop('P')
+    table = parse_table(dict(TABLE, table=rows), 'r.yaml', 't')
+    inputs = Section({'a': {'universe': [-1, 1], 'terms': TERMS},
+                      'b': {'universe': [-1, 1], 'terms': TERMS}}, 'p.yaml', 'inputs.')
+    outputs = Section({'out': {'terms': ['x', 'y'], 'range': [0, 1]}}, 'p.yaml', 'outputs.')
+    with pytest.raises(ConfigError, match=r'table row Q: unknown term of a'):
+        build_system(table, inputs, outputs, 'min')
+
+
+def test_unknown_inference_method_is_rejected():
+    with pytest.raises(ConfigError, match=r"inference: unknown method 'max'"):
+        two_by_three('max')

@@ -1,0 +1,63 @@
+"""Dead reckoning, eqs 21-23, and the environmental-sensor correction."""
+import math
+
+import pytest
+
+from hfuzzy_nav.odometry import DeadReckoning, body_velocity, wrap_angle
+
+R, B = 0.125, 0.265
+
+
+def test_body_velocity_from_wheel_speeds_eqs_21_22():
+    assert body_velocity(4.0, 4.0, R, B) == (0.5, 0.0)
+    v, w = body_velocity(-2.0, 2.0, R, B)
+    assert v == 0.0 and w == pytest.approx(2.0 * R / B)
+
+
+def drive_circle(integration, dt_s, radius=1.0, v=0.5, duration=2 * math.pi * 2):
+    odo = DeadReckoning(R, B, integration)
+    w = v / radius
+    left_rate, right_rate = (v - B * w) / R, (v + B * w) / R
+    n = int(round(duration / dt_s))
+    for k in range(n + 1):
+        odo.update(left_rate * k * dt_s, right_rate * k * dt_s, dt_s)
+    t = n * dt_s
+    true = (radius * math.sin(w * t), radius * (1 - math.cos(w * t)))
+    return odo, math.hypot(odo.x_m - true[0], odo.y_m - true[1])
+
+
+def test_exact_arc_integration_is_exact_on_a_circle():
+    _, err = drive_circle('exact_arc', 0.01)
+    assert err < 1e-9
+
+
+def test_euler_step_of_eq_23_drifts_with_the_step():
+    quarter = math.pi  # a quarter circle at 0.5 rad/s: Euler's errors do not cancel yet
+    _, err10 = drive_circle('euler', 0.01, duration=quarter)
+    _, err20 = drive_circle('euler', 0.02, duration=quarter)
+    _, exact = drive_circle('exact_arc', 0.02, duration=quarter)
+    assert 1e-3 < err10 < err20 and exact < 1e-9  # first order: larger step, larger drift
+
+
+def test_first_reading_only_sets_the_reference():
+    odo = DeadReckoning(R, B)
+    odo.update(100.0, 100.0, 0.01)
+    assert (odo.x_m, odo.y_m, odo.v_mps) == (0.0, 0.0, 0.0)
+
+
+def test_correction_replaces_or_blends_the_estimate():
+    odo = DeadReckoning(R, B, x_m=1.0, y_m=1.0, theta_rad=3.0)
+    odo.correct(2.0, 0.0, -3.0, gain=0.5)
+    assert (odo.x_m, odo.y_m) == (1.5, 0.5)
+    # The heading blends the short way round, across +-pi.
+    assert abs(wrap_angle(odo.theta_rad - math.pi)) < 1e-12
+    odo.correct(0.0, 0.0, 0.1)
+    assert (odo.x_m, odo.y_m, odo.theta_rad) == pytest.approx((0.0, 0.0, 0.1))
+    with pytest.raises(ValueError):
+        odo.correct(0, 0, 0, gain=0.0)
+
+
+def test_wrap_angle_range():
+    assert wrap_angle(math.pi) == pytest.approx(math.pi)
+    assert wrap_angle(-math.pi) == pytest.approx(math.pi)
+    assert wrap_angle(3 * math.pi / 2) == pytest.approx(-math.pi / 2)

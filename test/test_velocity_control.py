@@ -1,0 +1,60 @@
+"""PFLC and PFAC (eqs 27-28) with the mixing and saturation."""
+import math
+
+import pytest
+
+from hfuzzy_nav.controller import load_preset
+
+
+def loop(name='paper', which='linear'):
+    vc = load_preset(name).make_velocity_controller(24.0)
+    return vc, (vc.linear if which == 'linear' else vc.angular)
+
+
+def test_zero_error_gives_the_feed_forward_alone():
+    _, lin = loop()
+    assert lin.step(0.5, 0.5) == pytest.approx(lin.k * 0.5)
+
+
+def test_positive_error_raises_and_negative_error_lowers_the_drive():
+    _, lin = loop()
+    up = lin.step(0.5, 0.3)
+    lin.reset()
+    down = lin.step(0.5, 0.7)
+    assert up > lin.k * 0.5 > down
+
+
+def test_theta_is_four_quadrant():
+    # A negative error with no change (theta = pi: Table 1 row PB/NB) must give a
+    # negative correction; arctan(De/e) would have said theta = 0 and pushed up.
+    _, lin = loop()
+    lin.step(0.0, 0.3)
+    drive = lin.step(0.0, 0.3)
+    assert drive < 0.0
+
+
+def test_mixing_turns_by_the_angular_signal():
+    vc, _ = loop()
+    left, right = vc.step(0.0, 1.0, 0.0, 0.0)
+    assert right > 0.0 > left and right == pytest.approx(-left)
+
+
+def test_voltages_stay_within_the_supply():
+    vc, _ = loop()
+    for cmd in (10.0, -10.0):
+        left, right = vc.step(cmd, cmd, 0.0, 0.0)
+        assert abs(left) <= 24.0 and abs(right) <= 24.0
+    assert vc.saturated
+
+
+def test_integral_action_removes_a_steady_error_and_does_not_wind_up():
+    vc, lin = loop('enhanced')
+    first = lin.step(0.5, 0.45)
+    for _ in range(100):
+        later = lin.step(0.5, 0.45)
+    assert later > first  # the integral grew with the persisting error
+    lin.reset()
+    for _ in range(1000):
+        vc.step(5.0, 0.0, 0.0, 0.0)  # unreachable: saturated for 10 s
+    assert lin.integral_V < 24.0 + 1e-9
+    assert math.isfinite(lin.integral_V)
