@@ -79,6 +79,25 @@ def cmd_plant(args):
     return 0
 
 
+def cmd_launch(args):
+    from .io import write_json
+    from .launcher import Launch, format_rates
+    from .metrics import format_table
+    launch = Launch(args.scenario, controller=args.controller, namespace=args.namespace or '',
+                    rate=args.rate, duration_s=args.duration, params_file=args.params,
+                    log_dir=args.log_dir)
+    result = launch.run()
+    print(format_table(result['metrics'], f'{result["scenario"]} with the {result["controller"]} '
+                                          'controller, node graph over DDS'))
+    print(format_rates(result))
+    if args.json:
+        write_json(args.json, dict(result['metrics'], scenario=result['scenario'],
+                                   controller=result['controller'], rates_hz=result['rates_hz'],
+                                   loop=result['plant']))
+        print(f'metrics: {args.json}')
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog=PROG, description='Hierarchical fuzzy navigation of '
                                      'differential-drive robots (Lin, Huang & Chuang 2005).')
@@ -103,6 +122,17 @@ def build_parser():
     p.add_argument('--csv', help='write the trajectory as CSV here')
     p.add_argument('--json', help='write the trajectory as JSON here')
     p.set_defaults(func=cmd_plant)
+
+    p = sub.add_parser('launch', help='run a scenario through the node graph, one process per node')
+    p.add_argument('scenario', help='built-in scenario name or path to a scenario .yaml')
+    p.add_argument('--controller', default='paper', help='paper, enhanced or a preset .yaml')
+    p.add_argument('--namespace', help='namespace of the whole robot, e.g. robot1')
+    p.add_argument('--rate', type=float, default=1.0, help='real-time factor of the simulation')
+    p.add_argument('--duration', type=float, help='seconds to track (default: the scenario\'s)')
+    p.add_argument('--params', help='ROS parameter file (default config/hfuzzy_nav.params.yaml)')
+    p.add_argument('--log-dir', help='where node logs go (default: a temporary directory)')
+    p.add_argument('--json', help='write the metrics and loop figures as JSON here')
+    p.set_defaults(func=cmd_launch)
     return parser
 
 

@@ -178,12 +178,12 @@ class SampledReference:
         if np.any(np.diff(self.t) <= 0.0):
             raise ValueError('reference times must increase strictly')
         if v is None or w is None:
-            dt = np.diff(self.t)
-            ds = np.hypot(np.diff(self.x), np.diff(self.y))
+            # Central differences of the signed distance and the heading.
+            step = np.hypot(np.diff(self.x), np.diff(self.y))
             fwd = np.cos(self.theta[:-1]) * np.diff(self.x) + np.sin(self.theta[:-1]) * np.diff(self.y)
-            ds = np.where(fwd < 0.0, -ds, ds)
-            v = np.append(ds / dt, 0.0)
-            w = np.append(np.diff(self.theta) / dt, 0.0)
+            s = np.concatenate([[0.0], np.cumsum(np.where(fwd < 0.0, -step, step))])
+            v = np.gradient(s, self.t)
+            w = np.gradient(self.theta, self.t)
         self.v = np.asarray(v, dtype=float)
         self.w = np.asarray(w, dtype=float)
 

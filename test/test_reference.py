@@ -64,4 +64,4 @@ def test_sampled_reference_rejects_bad_times():
     with pytest.raises(ValueError):
         SampledReference([0.0, 0.0], [0, 1], [0, 0], [0, 0])
     sampled = SampledReference(np.arange(5.0), np.arange(5.0), np.zeros(5), np.zeros(5))
-    assert sampled.v[:4] == pytest.approx([1.0] * 4)  # derived from the poses
+    assert sampled.v == pytest.approx([1.0] * 5)  # derived from the poses

@@ -1,0 +1,252 @@
+"""`hfuzzy-nav launch`: the node graph as separate processes, without
+ros2 launch. Starts the nodes, publishes the scenario's path, watches the
+run, stops every process by its PID, and reports the metrics."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import yaml
+
+from .config import config_dir, flatten
+from .errors import HfuzzyError
+
+# (node name, module): the graph of the paper's Fig. 2, plant first.
+GRAPH_NODES = (
+    ('diff_drive_sim', 'sim_plant.diff_drive_sim'),
+    ('odometry', 'hfuzzy_nav.nodes.odometry'),
+    ('velocity_controller', 'hfuzzy_nav.nodes.velocity_controller'),
+    ('fuzzy_steering', 'hfuzzy_nav.nodes.fuzzy_steering'),
+)
+PATH_NODE = ('path_publisher', 'hfuzzy_nav.nodes.path_publisher')
+NODES = GRAPH_NODES + (PATH_NODE,)
+STARTUP_TIMEOUT_S = 60.0
+STOP_TIMEOUT_S = 5.0
+
+
+def default_params_file():
+    return config_dir() / 'hfuzzy_nav.params.yaml'
+
+
+def node_command(module, namespace, params_files, sim_time, extra=()):
+    cmd = [sys.executable, '-m', module, '--ros-args']
+    if namespace:
+        cmd += ['-r', f'__ns:={namespace}', '-r', f'/clock:={namespace}/clock']
+    for f in params_files:
+        cmd += ['--params-file', str(f)]
+    if sim_time:
+        cmd += ['-p', 'use_sim_time:=true']
+    return cmd + list(extra)
+
+
+class NodeProcess:
+    def __init__(self, name, cmd, log_path, env):
+        self.name, self.cmd, self.log_path = name, cmd, Path(log_path)
+        self.log = open(self.log_path, 'wb')
+        self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, env=env,
+                                     stdin=subprocess.DEVNULL)
+        self.pid = self.proc.pid
+        self.stopping = False
+
+    def died(self):
+        """The exit code if it ended without being asked to, else None."""
+        code = self.proc.poll()
+        return None if code is None or self.stopping else code
+
+    def tail(self, lines=8):
+        self.log.flush()
+        try:
+            text = self.log_path.read_text(errors='replace').strip().splitlines()
+        except OSError:
+            return ''
+        return '\n'.join(text[-lines:])
+
+
+def stop_processes(procs, timeout_s=STOP_TIMEOUT_S):
+    """SIGINT every process, then SIGTERM, then SIGKILL; returns {name: exit code}."""
+    for p in procs:
+        p.stopping = True
+        if p.proc.poll() is None:
+            p.proc.send_signal(signal.SIGINT)
+    for sig, wait_s in ((signal.SIGTERM, timeout_s), (signal.SIGKILL, 2.0), (None, 5.0)):
+        deadline = time.monotonic() + wait_s
+        for p in procs:
+            try:
+                p.proc.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+        alive = [p for p in procs if p.proc.poll() is None]
+        if not alive or sig is None:
+            break
+        for p in alive:
+            p.proc.send_signal(sig)
+    for p in procs:
+        p.log.close()
+    return {p.name: p.proc.returncode for p in procs}
+
+
+def write_run_params(path, scenario, preset, controller, real_time_factor, stats_file,
+                     scenario_path):
+    """The per-run parameter file: what the scenario and preset decide."""
+    x0, y0, th0 = scenario.initial_pose
+    pose = {'initial_x_m': float(x0), 'initial_y_m': float(y0), 'initial_theta_rad': float(th0)}
+    plant = dict(pose, real_time_factor=float(real_time_factor), stats_file=str(stats_file))
+    plant.update(flatten(scenario.plant_overrides))
+    doc = {
+        '/**': {'ros__parameters': {'controller_preset': str(controller)}},
+        '/**/diff_drive_sim': {'ros__parameters': plant},
+        '/**/odometry': {'ros__parameters': dict(pose, integration=preset.odometry_integration)},
+        '/**/fuzzy_steering': {'ros__parameters': {'mode': scenario.mode}},
+        '/**/path_publisher': {'ros__parameters': {'scenario': str(scenario_path)}},
+    }
+    Path(path).write_text(yaml.safe_dump(doc, sort_keys=False))
+
+
+class Launch:
+    """One run of the graph; `run()` returns a result dict."""
+
+    def __init__(self, scenario_name, controller='paper', namespace='', rate=1.0,
+                 duration_s=None, params_file=None, log_dir=None, progress=print,
+                 extra_nodes=(), on_ready=None):
+        from .controller import load_preset
+        from .scenario import load_scenario, scenario_path
+        self.scenario = load_scenario(scenario_name)
+        self.scenario_path = Path(scenario_path(scenario_name)).resolve()
+        self.controller = controller
+        self.preset = load_preset(controller)
+        self.namespace = ('/' + namespace.strip('/')) if namespace.strip('/') else ''
+        if not 0.05 <= rate <= 100.0:
+            raise HfuzzyError(f'--rate: must be between 0.05 and 100, got {rate}')
+        self.rate = rate
+        self.duration_s = duration_s or self.scenario.duration_s
+        self.params_file = Path(params_file) if params_file else default_params_file()
+        if not self.params_file.is_file():
+            raise HfuzzyError(f'{self.params_file}: params file not found')
+        self.log_dir = Path(log_dir or tempfile.mkdtemp(prefix='hfuzzy_launch_'))
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.progress = progress
+        self.extra_nodes = list(extra_nodes)   # (name, command) started with the graph
+        self.on_ready = on_ready
+        self.procs = []
+
+    def start(self, name, module, params, sim_time=True, extra=()):
+        env = dict(os.environ)
+        cmd = node_command(module, self.namespace, params, sim_time, extra)
+        proc = NodeProcess(name, cmd, self.log_dir / f'{name}.log', env)
+        self.procs.append(proc)
+        return proc
+
+    def check_alive(self):
+        for p in self.procs:
+            code = p.died()
+            if code is not None:
+                raise NodeDied(p, code)
+
+    def run(self):
+        import rclpy
+        from .nodes.monitor import RunMonitor
+        stats_file = self.log_dir / 'diff_drive_sim_stats.json'
+        run_params = self.log_dir / 'run.params.yaml'
+        write_run_params(run_params, self.scenario, self.preset, self.controller, self.rate,
+                         stats_file, self.scenario_path)
+        params = [self.params_file, run_params]
+        context = rclpy.Context()
+        rclpy.init(context=context, args=['--ros-args', '-p', 'use_sim_time:=true']
+                   + (['-r', f'__ns:={self.namespace}', '-r', f'/clock:={self.namespace}/clock']
+                      if self.namespace else []))
+        monitor = RunMonitor(context)
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(monitor)
+        spinner = threading.Thread(target=executor.spin, daemon=True)
+        spinner.start()
+        codes = {}
+        try:
+            for name, module in GRAPH_NODES:
+                self.start(name, module, params, sim_time=(name != 'diff_drive_sim'))
+            for name, cmd in self.extra_nodes:
+                self.procs.append(NodeProcess(name, cmd, self.log_dir / f'{name}.log', dict(os.environ)))
+            self.progress(f'started {", ".join(f"{p.name} (pid {p.pid})" for p in self.procs)}')
+            self.wait_until(lambda: monitor.graph_ready([n for n, _ in GRAPH_NODES]),
+                            STARTUP_TIMEOUT_S, 'the nodes to come up')
+            if self.on_ready:
+                self.on_ready(self)
+            self.start(*PATH_NODE, params)
+            self.wait_until(lambda: monitor.start_s is not None, STARTUP_TIMEOUT_S,
+                            'the reference path')
+            start = monitor.start_s
+            end = start + self.duration_s
+            self.progress(f'tracking {self.scenario.name} ({self.scenario.mode} mode) with the '
+                          f'{self.preset.name} controller for {self.duration_s:.1f} s at rate {self.rate}')
+            window_wall0 = None
+            last_print = 0.0
+            while True:
+                self.check_alive()
+                now = monitor.sim_now_s()
+                if window_wall0 is None and now >= start:
+                    window_wall0 = time.monotonic()
+                    monitor.mark_window()
+                if now >= end:
+                    break
+                if time.monotonic() - last_print >= 1.0 and now >= start:
+                    last_print = time.monotonic()
+                    self.progress(f'  t={now - start:5.1f}/{self.duration_s:.1f} s  '
+                                  f'position error {monitor.current_error_m():.3f} m')
+                time.sleep(0.02)
+            wall = time.monotonic() - window_wall0
+            counts = monitor.window_counts()
+        finally:
+            codes = stop_processes(self.procs)
+            executor.shutdown(timeout_sec=1.0)
+            monitor.destroy_node()
+            rclpy.try_shutdown(context=context)
+        bad = {n: c for n, c in codes.items() if c not in (0, -signal.SIGINT)}
+        if bad:
+            name, code = next(iter(bad.items()))
+            raise HfuzzyError(f'node {name} exited with status {code} when stopped '
+                              f'(log: {self.log_dir / (name + ".log")})')
+        return self.result(monitor, start, end, wall, counts, stats_file)
+
+    def wait_until(self, condition, timeout_s, what):
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            self.check_alive()
+            if time.monotonic() > deadline:
+                raise HfuzzyError(f'timed out after {timeout_s:.0f} s waiting for {what} '
+                                  f'(logs in {self.log_dir})')
+            time.sleep(0.05)
+
+    def result(self, monitor, start, end, wall, counts, stats_file):
+        metrics = monitor.metrics(start, end, wall)
+        rates = {topic: n / wall for topic, n in counts.items()}
+        try:
+            stats = json.loads(Path(stats_file).read_text())
+        except (OSError, ValueError):
+            stats = {}
+        return {'metrics': metrics, 'rates_hz': rates, 'plant': stats,
+                'scenario': self.scenario.name, 'controller': self.preset.name,
+                'namespace': self.namespace, 'log_dir': str(self.log_dir)}
+
+
+class NodeDied(HfuzzyError):
+    def __init__(self, proc, code):
+        tail = proc.tail()
+        super().__init__(f'node {proc.name} (pid {proc.pid}) died with status {code}'
+                         + (f': {tail.splitlines()[-1]}' if tail else ''))
+        self.node_name, self.code, self.log_tail = proc.name, code, tail
+
+
+def format_rates(result):
+    lines = ['achieved rates (messages per wall second):']
+    for topic, hz in sorted(result['rates_hz'].items()):
+        lines.append(f'  {topic:<20} {hz:7.1f} Hz')
+    st = result.get('plant') or {}
+    if st.get('replies'):
+        lines.append(f"joint_states -> wheel_voltages latency: p50 {st['latency_p50_ms']:.2f} ms, "
+                     f"p99 {st['latency_p99_ms']:.2f} ms, max {st['latency_max_ms']:.2f} ms "
+                     f"over {st['replies']} cycles; {st['late_replies']} late")
+    return '\n'.join(lines)

@@ -1,0 +1,121 @@
+"""fuzzy_steering: reference_path + odom to cmd_vel (position mode), or
+cmd_vel_in relayed to cmd_vel (velocity mode). `mode` switches live."""
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry, Path
+from rclpy.node import Node
+
+from ..params import ParamSpec
+from ..ros_conversions import path_to_reference, quaternion_to_yaw
+from .common import (CONTROL_QOS, LATCHED_QOS, accept, check_updates, declare, finite, run,
+                     warn_dropped)
+from .preset_params import PresetParams
+
+MODES = ('position', 'velocity')
+SPECS = [
+    ParamSpec('mode', 'position', 'position: track reference_path; velocity: relay cmd_vel_in',
+              choices=MODES),
+    ParamSpec('done_after_s', 2.0, 'a path is done this long after its last pose stamp, s',
+              low=0.0, high=600.0),
+]
+IDLE_ZERO_COMMANDS = 5  # zero Twists sent when a path ends, before going silent
+
+
+class FuzzySteeringNode(Node):
+    node_name = 'fuzzy_steering'
+
+    def __init__(self):
+        super().__init__(self.node_name)
+        self.p = declare(self, SPECS)
+        self.preset_params = PresetParams(self, ('sample_time_s', 'steering'))
+        self.specs = {s.name: s for s in SPECS}
+        self.specs.update(self.preset_params.by_name)
+        self.steering = self.preset_params.preset.make_steering()
+        self.reference = None      # SampledReference, times relative to start_s
+        self.start_s = 0.0
+        self.pose = None           # (x, y, theta) from odom
+        self.zeros_left = 0
+        self.pub = self.create_publisher(Twist, 'cmd_vel', CONTROL_QOS)
+        self.create_subscription(Path, 'reference_path', self.on_path, LATCHED_QOS)
+        self.create_subscription(Odometry, 'odom', self.on_odom, CONTROL_QOS)
+        self.create_subscription(Twist, 'cmd_vel_in', self.on_cmd_in, CONTROL_QOS)
+        self.timer = self.create_timer(self.preset_params.preset.sample_time_s, self.on_tick)
+        self.add_on_set_parameters_callback(self.on_parameters)
+
+    @property
+    def tracking(self):
+        return self.reference is not None
+
+    def on_parameters(self, params):
+        updates, reason = check_updates(self.specs, params)
+        if updates is None:
+            return accept(False, reason)
+        preset, reason = self.preset_params.try_update(updates)
+        if reason:
+            return accept(False, reason)
+        if preset is not None:
+            self.steering = preset.make_steering()
+        if updates.get('mode', self.p['mode']) != self.p['mode']:
+            self.get_logger().info(f"mode: {self.p['mode']} -> {updates['mode']}")
+            self.zeros_left = IDLE_ZERO_COMMANDS  # stop what the old mode commanded
+        self.p.update({k: v for k, v in updates.items() if k in self.p})
+        return accept()
+
+    def on_path(self, msg):
+        if not msg.poses:
+            if self.tracking:
+                self.get_logger().info('reference path cancelled')
+                self.finish()
+            return
+        try:
+            self.reference, self.start_s = path_to_reference(msg)
+        except ValueError as exc:
+            self.get_logger().error(f'reference path refused: {exc}')
+            return
+        self.get_logger().info(f'tracking a path of {len(msg.poses)} poses over '
+                               f'{self.reference.end_time_s:.1f} s')
+
+    def on_odom(self, msg):
+        p = msg.pose.pose
+        yaw = quaternion_to_yaw(p.orientation)
+        if not finite(p.position.x, p.position.y, yaw):
+            warn_dropped(self, 'odom')
+            return
+        self.pose = (p.position.x, p.position.y, yaw)
+
+    def on_cmd_in(self, msg):
+        if self.p['mode'] != 'velocity':
+            return
+        if not finite(msg.linear.x, msg.angular.z):
+            warn_dropped(self, 'cmd_vel_in')
+            return
+        self.pub.publish(msg)
+
+    def finish(self):
+        self.reference = None
+        self.zeros_left = IDLE_ZERO_COMMANDS
+
+    def on_tick(self):
+        if self.zeros_left:
+            self.zeros_left -= 1
+            self.pub.publish(Twist())
+            return
+        if self.p['mode'] != 'position' or not self.tracking or self.pose is None:
+            return
+        t = self.get_clock().now().nanoseconds * 1e-9 - self.start_s
+        if t > self.reference.end_time_s + self.p['done_after_s']:
+            self.get_logger().info('reference path done')
+            self.finish()
+            return
+        rx, ry, rth, rv, rw = self.reference.at(t)
+        v, w = self.steering.command(*self.pose, rx, ry, rth, rv, rw)
+        cmd = Twist()
+        cmd.linear.x, cmd.angular.z = float(v), float(w)
+        self.pub.publish(cmd)
+
+
+def main(args=None):
+    return run(FuzzySteeringNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
