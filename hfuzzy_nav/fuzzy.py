@@ -22,9 +22,9 @@ class TermSet:
     Inputs outside the universe are clamped to it.
     """
 
-    def __init__(self, name, universe, terms, source=''):
+    def __init__(self, name, universe, terms, source='', key=None):
         self.name = name
-        key = f'inputs.{name}'
+        key = key or f'inputs.{name}'
         if not isinstance(universe, (list, tuple)) or len(universe) != 2:
             raise ConfigError(source, f'{key}.universe', 'must be [min, max]')
         lo, hi = (_finite(source, f'{key}.universe', u) for u in universe)

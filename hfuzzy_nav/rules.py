@@ -53,8 +53,8 @@ def build_system(table, inputs_section, outputs_section, inference):
     for name in (table.rows, table.columns):
         sec = inputs_section.section(name)
         sec.check_known({'universe', 'terms'})
-        term_sets[name] = TermSet(name, sec.raw('universe'), sec.raw('terms'), src)
-        term_sets[name].name = name
+        term_sets[name] = TermSet(name, sec.raw('universe'), sec.raw('terms'), src,
+                                  key=sec.prefix.rstrip('.'))
     rows, cols = term_sets[table.rows], term_sets[table.columns]
     # Every table row/column must be a defined term and every term must have a row/column.
     row_terms = {r for r, _ in table.cells}

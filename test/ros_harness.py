@@ -1,0 +1,116 @@
+"""Helpers for tests over DDS: isolation, node processes stopped by PID, and
+an in-test rclpy node to publish, subscribe and set parameters."""
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def isolate_dds():
+    """A ROS domain of this test run's own and localhost-only discovery."""
+    os.environ['ROS_DOMAIN_ID'] = str(os.environ.get('HFUZZY_TEST_DOMAIN_ID')
+                                      or 1 + os.getpid() % 200)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    os.environ.pop('ROS_LOCALHOST_ONLY', None)
+    return int(os.environ['ROS_DOMAIN_ID'])
+
+
+class NodeProc:
+    """A node under test in its own process; `stop()` ends it by its PID."""
+
+    def __init__(self, module, *ros_args, log_dir=None, params_files=()):
+        cmd = [sys.executable, '-m', module, '--ros-args']
+        for f in params_files:
+            cmd += ['--params-file', str(f)]
+        cmd += list(ros_args)
+        self.log_path = Path(log_dir or '/tmp') / f'{module.rsplit(".", 1)[-1]}-{time.time_ns()}.log'
+        self.log = open(self.log_path, 'wb')
+        self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, cwd=ROOT,
+                                     stdin=subprocess.DEVNULL)
+        self.pid = self.proc.pid
+
+    def output(self):
+        if not self.log.closed:
+            self.log.flush()
+        return self.log_path.read_text(errors='replace')
+
+    def wait(self, timeout=30):
+        return self.proc.wait(timeout)
+
+    def stop(self):
+        if self.proc.poll() is None:
+            self.proc.send_signal(signal.SIGINT)
+            try:
+                self.proc.wait(10)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait(5)
+        self.log.close()
+        return self.proc.returncode
+
+
+def pid_alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # A zombie is gone for our purposes only once reaped; check /proc state.
+    try:
+        state = Path(f'/proc/{pid}/stat').read_text().split()[2]
+    except OSError:
+        return False
+    return state != 'Z'
+
+
+class TestNode:
+    """An rclpy node in the test process, spun on demand."""
+
+    def __init__(self, name='test_probe'):
+        import rclpy
+        from rclpy.node import Node
+        self.rclpy = rclpy
+        self.node = Node(name)
+        self.received = {}
+
+    def subscribe(self, kind, topic, qos=None):
+        from hfuzzy_nav.nodes.common import CONTROL_QOS
+        self.received[topic] = []
+        self.node.create_subscription(kind, topic, self.received[topic].append, qos or CONTROL_QOS)
+        return self.received[topic]
+
+    def publisher(self, kind, topic, qos=None):
+        from hfuzzy_nav.nodes.common import CONTROL_QOS
+        return self.node.create_publisher(kind, topic, qos or CONTROL_QOS)
+
+    def spin_for(self, seconds):
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.rclpy.spin_once(self.node, timeout_sec=0.005)
+
+    def spin_until(self, condition, timeout=20.0, what='condition'):
+        end = time.monotonic() + timeout
+        while not condition():
+            if time.monotonic() > end:
+                raise AssertionError(f'timed out waiting for {what}')
+            self.rclpy.spin_once(self.node, timeout_sec=0.01)
+
+    def set_parameters(self, node_name, **values):
+        """SetParameters on another node; returns the list of results."""
+        from rcl_interfaces.srv import SetParameters
+        from rclpy.parameter import Parameter
+        client = self.node.create_client(SetParameters, f'{node_name}/set_parameters')
+        self.spin_until(client.service_is_ready, 20.0, f'{node_name}/set_parameters')
+        req = SetParameters.Request()
+        req.parameters = [Parameter(k.replace('__', '.'), value=v).to_parameter_msg()
+                          for k, v in values.items()]
+        future = client.call_async(req)
+        self.spin_until(future.done, 10.0, 'set_parameters reply')
+        self.node.destroy_client(client)
+        return future.result().results
+
+    def destroy(self):
+        self.node.destroy_node()

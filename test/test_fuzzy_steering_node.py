@@ -1,0 +1,120 @@
+"""fuzzy_steering over DDS: tracks a path in position mode, relays
+cmd_vel_in in velocity mode, switches live, idles when done or cancelled."""
+import math
+
+import pytest
+from geometry_msgs.msg import Twist
+from nav_msgs.msg import Odometry, Path
+
+from hfuzzy_nav.nodes.common import LATCHED_QOS
+from hfuzzy_nav.reference import PathReference, SampledReference, SegmentPath, TrapezoidSpeed, line
+from hfuzzy_nav.ros_conversions import odometry_msg, reference_to_path
+from ros_harness import NodeProc
+
+MODULE = 'hfuzzy_nav.nodes.fuzzy_steering'
+
+
+def straight_path(start_s, length=20.0):
+    ref = PathReference(SegmentPath([line(length)]), TrapezoidSpeed(length, 0.5, 0.5))
+    return reference_to_path(SampledReference.from_reference(ref, 0.05), start_s)
+
+
+@pytest.fixture
+def steering(probe, procs):
+    procs.append(NodeProc(MODULE, '-p', 'controller_preset:=enhanced'))
+    cmds = probe.subscribe(Twist, 'cmd_vel')
+    odom = probe.publisher(Odometry, 'odom')
+    path = probe.publisher(Path, 'reference_path', LATCHED_QOS)
+    cmd_in = probe.publisher(Twist, 'cmd_vel_in')
+    probe.spin_until(lambda: odom.get_subscription_count() > 0 and path.get_subscription_count() > 0,
+                     30.0, 'fuzzy_steering to subscribe')
+    return cmds, odom, path, cmd_in
+
+
+def publish_odom(probe, odom, x=0.0, y=0.0, theta=0.0):
+    stamp = probe.node.get_clock().now().to_msg()
+    odom.publish(odometry_msg(stamp, 'odom', 'base_link', x, y, theta, 0.0, 0.0, [0.0] * 6, [0.0] * 6))
+
+
+def now_s(probe):
+    return probe.node.get_clock().now().nanoseconds * 1e-9
+
+
+def relay(probe, cmd_in, v, seconds=0.4):
+    msg = Twist()
+    msg.linear.x = v
+    for _ in range(int(seconds / 0.02)):
+        cmd_in.publish(msg)
+        probe.spin_for(0.02)
+
+
+def test_tracks_in_position_mode_and_switches_to_velocity_mode_live(probe, steering):
+    cmds, odom, path, cmd_in = steering
+    publish_odom(probe, odom)
+    path.publish(straight_path(now_s(probe) - 2.0))  # started 2 s ago: the reference is ahead
+    probe.spin_until(lambda: cmds and cmds[-1].linear.x > 0.3, 20.0, 'a tracking command')
+    relay(probe, cmd_in, 0.123)                     # ignored in position mode
+    assert all(abs(c.linear.x - 0.123) > 1e-9 for c in cmds)
+
+    res = probe.set_parameters('fuzzy_steering', mode='velocity')
+    assert res[0].successful, res[0].reason
+    del cmds[:]
+    relay(probe, cmd_in, 0.123)
+    relayed = [c.linear.x for c in cmds if c.linear.x != 0.0]
+    assert relayed and all(v == pytest.approx(0.123) for v in relayed)
+
+    assert probe.set_parameters('fuzzy_steering', mode='position')[0].successful
+    del cmds[:]
+    publish_odom(probe, odom)
+    probe.spin_until(lambda: cmds and cmds[-1].linear.x > 0.3, 20.0, 'tracking again')
+
+    bad = probe.set_parameters('fuzzy_steering', mode='teleport')
+    assert not bad[0].successful and 'mode' in bad[0].reason
+
+
+def test_cancelled_path_sends_zeros_then_goes_silent(probe, steering):
+    cmds, odom, path, _ = steering
+    publish_odom(probe, odom)
+    path.publish(straight_path(now_s(probe) - 2.0))
+    probe.spin_until(lambda: cmds and cmds[-1].linear.x > 0.3, 20.0, 'a tracking command')
+    path.publish(Path())  # an empty path cancels
+    probe.spin_until(lambda: cmds[-1].linear.x == 0.0, 5.0, 'a zero command')
+    probe.spin_for(0.3)
+    count = len(cmds)
+    probe.spin_for(0.5)
+    assert len(cmds) == count  # silent
+    assert cmds[-1].linear.x == 0.0 and cmds[-1].angular.z == 0.0
+
+
+def test_finished_path_goes_idle(probe, steering):
+    cmds, odom, path, _ = steering
+    publish_odom(probe, odom, x=2.0)
+    path.publish(straight_path(now_s(probe) - 8.0, length=2.0))  # ended ~2.5 s ago
+    probe.spin_for(1.5)
+    count = len(cmds)
+    probe.spin_for(0.5)
+    assert len(cmds) == count and (not cmds or cmds[-1].linear.x == 0.0)
+
+
+def test_live_retune_of_the_lookahead_changes_the_command(probe, steering):
+    cmds, odom, path, _ = steering
+    path.publish(straight_path(now_s(probe) + 1000.0))  # not started: reference at the start
+    publish_odom(probe, odom, y=-0.1)                     # 0.1 m right of it
+    probe.spin_until(lambda: len(cmds) > 3, 20.0, 'commands')
+    w_before = cmds[-1].angular.z
+    assert w_before > 0.0  # turns left towards the path
+    assert probe.set_parameters('fuzzy_steering', steering__lookahead_m=0.6)[0].successful
+    probe.spin_for(0.3)
+    assert cmds[-1].angular.z < w_before  # a longer lookahead steers more gently
+    bad = probe.set_parameters('fuzzy_steering', steering__inputs__d_e__terms__PS=[0.3, 0.2, 0.4])
+    assert not bad[0].successful and 'steering.inputs.d_e.terms.PS' in bad[0].reason
+
+
+def test_nan_odometry_is_dropped(probe, steering):
+    cmds, odom, path, _ = steering
+    publish_odom(probe, odom)
+    path.publish(straight_path(now_s(probe) - 2.0))
+    probe.spin_until(lambda: len(cmds) > 3, 20.0, 'commands')
+    publish_odom(probe, odom, x=math.nan)
+    probe.spin_for(0.3)
+    assert all(math.isfinite(c.linear.x) and math.isfinite(c.angular.z) for c in cmds)

@@ -1,0 +1,74 @@
+"""odometry over DDS: encoders to nav_msgs/Odometry, corrections, NaN drops."""
+import math
+
+import pytest
+from geometry_msgs.msg import PoseWithCovarianceStamped
+from nav_msgs.msg import Odometry
+from sensor_msgs.msg import JointState
+
+from hfuzzy_nav.ros_conversions import quaternion_to_yaw, s_to_stamp, yaw_to_quaternion
+from ros_harness import NodeProc
+
+
+def joints(t, left, right):
+    msg = JointState()
+    msg.header.stamp = s_to_stamp(t)
+    msg.name = ['left_wheel_joint', 'right_wheel_joint']
+    msg.position = [left, right]
+    return msg
+
+
+@pytest.fixture
+def odometry(probe, procs):
+    procs.append(NodeProc('hfuzzy_nav.nodes.odometry', '-p', 'integration:=exact_arc',
+                          '-p', 'frame_id:=odom', '-p', 'child_frame_id:=base_link'))
+    out = probe.subscribe(Odometry, 'odom')
+    pub = probe.publisher(JointState, 'joint_states')
+    corr = probe.publisher(PoseWithCovarianceStamped, 'pose_correction')
+    probe.spin_until(lambda: pub.get_subscription_count() > 0, 30.0, 'odometry to subscribe')
+    return out, pub, corr
+
+
+def test_dead_reckons_a_straight_run_with_frames_twist_and_covariance(probe, odometry):
+    out, pub, _ = odometry
+    r = 0.125
+    while not out:  # the first reading sets the reference angles (repeats are ignored)
+        pub.publish(joints(100.0, 0.0, 0.0))
+        probe.spin_for(0.05)
+    for k in range(1, 101):  # 1 s at 4 rad/s on both wheels: 0.5 m
+        pub.publish(joints(100.0 + 0.01 * k, 0.04 * k, 0.04 * k))
+        probe.spin_for(0.005)
+    probe.spin_until(lambda: out and out[-1].header.stamp.sec == 101, 10.0, 'odometry')
+    last = out[-1]
+    assert last.header.frame_id == 'odom' and last.child_frame_id == 'base_link'
+    assert last.pose.pose.position.x == pytest.approx(4.0 * r, rel=1e-6)
+    assert last.twist.twist.linear.x == pytest.approx(0.5, rel=1e-6)
+    assert last.pose.covariance[0] > 0.0 and last.twist.covariance[35] > 0.0
+    assert last.header.stamp.sec == 101
+
+
+def test_pose_correction_replaces_the_estimate(probe, odometry):
+    out, pub, corr = odometry
+    pub.publish(joints(1.0, 0.0, 0.0))
+    probe.spin_for(0.1)
+    fix = PoseWithCovarianceStamped()
+    fix.pose.pose.position.x, fix.pose.pose.position.y = 3.0, -1.0
+    fix.pose.pose.orientation = yaw_to_quaternion(0.5)
+    probe.spin_until(lambda: corr.get_subscription_count() > 0, 10.0, 'pose_correction subscriber')
+    corr.publish(fix)
+    probe.spin_for(0.2)
+    pub.publish(joints(1.01, 0.0, 0.0))
+    probe.spin_until(lambda: out and out[-1].pose.pose.position.x == pytest.approx(3.0), 10.0,
+                     'corrected odometry')
+    assert quaternion_to_yaw(out[-1].pose.pose.orientation) == pytest.approx(0.5)
+
+
+def test_nan_encoder_readings_are_dropped(probe, odometry):
+    out, pub, _ = odometry
+    pub.publish(joints(1.0, 0.0, 0.0))
+    pub.publish(joints(1.01, math.nan, 0.04))
+    pub.publish(joints(1.02, 0.08, 0.08))
+    probe.spin_until(lambda: len(out) >= 2, 10.0, 'odometry')
+    probe.spin_for(0.2)
+    assert all(math.isfinite(m.pose.pose.position.x) for m in out)
+    assert len(out) == 2  # the NaN reading produced nothing
