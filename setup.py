@@ -5,18 +5,15 @@ from setuptools import setup
 PACKAGE = 'hfuzzy_nav'
 
 
-def tree(pattern):
-    return [f for f in glob(pattern, recursive=True) if not f.endswith('/')]
-
-
 setup(
     name=PACKAGE,
     version='0.1.0',
-    packages=[PACKAGE, 'sim_plant'],
+    packages=[PACKAGE, f'{PACKAGE}.nodes', 'sim_plant'],
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
         (f'share/{PACKAGE}/config', glob('config/*.yaml')),
+        (f'share/{PACKAGE}/launch', glob('launch/*.launch.py')),
         (f'share/{PACKAGE}/config/rules', glob('config/rules/*.yaml')),
         (f'share/{PACKAGE}/config/controllers', glob('config/controllers/*.yaml')),
         (f'share/{PACKAGE}/config/scenarios', glob('config/scenarios/*.yaml')),
@@ -30,6 +27,11 @@ setup(
     entry_points={
         'console_scripts': [
             'hfuzzy-nav = hfuzzy_nav.cli:main',
+            'odometry = hfuzzy_nav.nodes.odometry:main',
+            'fuzzy_steering = hfuzzy_nav.nodes.fuzzy_steering:main',
+            'velocity_controller = hfuzzy_nav.nodes.velocity_controller:main',
+            'path_publisher = hfuzzy_nav.nodes.path_publisher:main',
+            'diff_drive_sim = sim_plant.diff_drive_sim:main',
         ],
     },
 )

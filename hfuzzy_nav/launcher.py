@@ -201,7 +201,8 @@ class Launch:
             counts = monitor.window_counts()
         finally:
             codes = stop_processes(self.procs)
-            executor.shutdown(timeout_sec=1.0)
+            executor.shutdown(timeout_sec=2.0)
+            spinner.join(timeout=2.0)
             monitor.destroy_node()
             rclpy.try_shutdown(context=context)
         bad = {n: c for n, c in codes.items() if c not in (0, -signal.SIGINT)}

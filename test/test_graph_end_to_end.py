@@ -1,0 +1,50 @@
+"""The s_curve through the whole node graph, each node a process, over DDS in
+this run's own domain: close to the in-process figure, every process gone."""
+import json
+import re
+import subprocess
+import sys
+
+from hfuzzy_nav.controller import load_preset
+from hfuzzy_nav.scenario import load_scenario
+from hfuzzy_nav.simulate import run_closed_loop
+from ros_harness import ROOT, pid_alive
+from sim_plant.params import load_robot
+
+
+def launch(*args, timeout=180):
+    return subprocess.run([sys.executable, '-m', 'hfuzzy_nav.cli', 'launch', *map(str, args)],
+                          capture_output=True, text=True, cwd=ROOT, timeout=timeout)
+
+
+def started_pids(stdout):
+    return [int(p) for p in re.findall(r'\(pid (\d+)\)', stdout)]
+
+
+def test_s_curve_over_dds_matches_the_in_process_run(tmp_path):
+    out = launch('s_curve', '--namespace', 'e2e', '--json', tmp_path / 'm.json',
+                 '--log-dir', tmp_path / 'logs')
+    assert out.returncode == 0, out.stdout + out.stderr
+    graph = json.loads((tmp_path / 'm.json').read_text())
+    sc = load_scenario('s_curve')
+    local = run_closed_loop(sc, load_preset('paper'), load_robot()).metrics
+    assert graph['max_position_error_m'] <= 1.5 * local['max_position_error_m']
+    assert graph['max_position_error_m'] >= 0.5 * local['max_position_error_m']  # it really tracked
+    assert graph['sim_duration_s'] >= 15.9
+    # Rates and loop latency are printed at the end, and the loop kept its rate.
+    assert 'achieved rates' in out.stdout and 'latency: p50' in out.stdout
+    assert graph['rates_hz']['wheel_voltages'] > 90.0 and graph['rates_hz']['joint_states'] > 90.0
+    assert graph['loop']['replies'] > 1000
+    pids = started_pids(out.stdout)
+    assert len(pids) == 4
+    assert not any(pid_alive(p) for p in pids)
+
+
+def test_a_node_that_dies_is_named_and_the_launch_fails(tmp_path):
+    params = tmp_path / 'bad.params.yaml'
+    params.write_text((ROOT / 'config/hfuzzy_nav.params.yaml').read_text()
+                      + '\n/**/velocity_controller:\n  ros__parameters:\n    cmd_vel_timeout_s: -1.0\n')
+    out = launch('s_curve', '--params', params, '--log-dir', tmp_path / 'logs', timeout=90)
+    assert out.returncode == 2
+    assert 'node velocity_controller' in out.stderr and 'cmd_vel_timeout_s' in out.stderr and 'Traceback' not in out.stderr
+    assert not any(pid_alive(p) for p in started_pids(out.stdout))
