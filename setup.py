@@ -32,6 +32,7 @@ setup(
             'velocity_controller = hfuzzy_nav.nodes.velocity_controller:main',
             'path_publisher = hfuzzy_nav.nodes.path_publisher:main',
             'diff_drive_sim = sim_plant.diff_drive_sim:main',
+            'recorder = hfuzzy_nav.nodes.recorder:main',
         ],
     },
 )

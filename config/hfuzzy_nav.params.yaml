@@ -42,4 +42,5 @@
     scenario: s_curve
     start_delay_s: 1.0                # the path's first stamp is this far after publishing
     sample_period_s: 0.05             # spacing of the path's pose stamps
+    min_subscribers: 1                # wait for this many subscribers before publishing
     frame_id: odom

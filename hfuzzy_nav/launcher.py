@@ -24,6 +24,8 @@ GRAPH_NODES = (
     ('fuzzy_steering', 'hfuzzy_nav.nodes.fuzzy_steering'),
 )
 PATH_NODE = ('path_publisher', 'hfuzzy_nav.nodes.path_publisher')
+RECORDER_NODE = ('recorder', 'hfuzzy_nav.nodes.recorder')
+RECORD_BEFORE_START = ('joint_states', 'ground_truth/odom', 'odom', 'cmd_vel', 'wheel_voltages')
 NODES = GRAPH_NODES + (PATH_NODE,)
 STARTUP_TIMEOUT_S = 60.0
 STOP_TIMEOUT_S = 5.0
@@ -91,7 +93,7 @@ def stop_processes(procs, timeout_s=STOP_TIMEOUT_S):
 
 
 def write_run_params(path, scenario, preset, controller, real_time_factor, stats_file,
-                     scenario_path):
+                     scenario_path, min_subscribers):
     """The per-run parameter file: what the scenario and preset decide."""
     x0, y0, th0 = scenario.initial_pose
     pose = {'initial_x_m': float(x0), 'initial_y_m': float(y0), 'initial_theta_rad': float(th0)}
@@ -102,7 +104,8 @@ def write_run_params(path, scenario, preset, controller, real_time_factor, stats
         '/**/diff_drive_sim': {'ros__parameters': plant},
         '/**/odometry': {'ros__parameters': dict(pose, integration=preset.odometry_integration)},
         '/**/fuzzy_steering': {'ros__parameters': {'mode': scenario.mode}},
-        '/**/path_publisher': {'ros__parameters': {'scenario': str(scenario_path)}},
+        '/**/path_publisher': {'ros__parameters': {'scenario': str(scenario_path),
+                                                    'min_subscribers': min_subscribers}},
     }
     Path(path).write_text(yaml.safe_dump(doc, sort_keys=False))
 
@@ -112,7 +115,7 @@ class Launch:
 
     def __init__(self, scenario_name, controller='paper', namespace='', rate=1.0,
                  duration_s=None, params_file=None, log_dir=None, progress=print,
-                 extra_nodes=(), on_ready=None):
+                 record_dir=None):
         from .controller import load_preset
         from .scenario import load_scenario, scenario_path
         self.scenario = load_scenario(scenario_name)
@@ -130,8 +133,9 @@ class Launch:
         self.log_dir = Path(log_dir or tempfile.mkdtemp(prefix='hfuzzy_launch_'))
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.progress = progress
-        self.extra_nodes = list(extra_nodes)   # (name, command) started with the graph
-        self.on_ready = on_ready
+        self.record_dir = Path(record_dir).resolve() if record_dir else None
+        if self.record_dir and self.record_dir.exists() and any(self.record_dir.iterdir()):
+            raise HfuzzyError(f'--record {self.record_dir}: already exists and is not empty')
         self.procs = []
 
     def start(self, name, module, params, sim_time=True, extra=()):
@@ -152,8 +156,9 @@ class Launch:
         from .nodes.monitor import RunMonitor
         stats_file = self.log_dir / 'diff_drive_sim_stats.json'
         run_params = self.log_dir / 'run.params.yaml'
+        # The path waits for fuzzy_steering and the monitor (and the recorder).
         write_run_params(run_params, self.scenario, self.preset, self.controller, self.rate,
-                         stats_file, self.scenario_path)
+                         stats_file, self.scenario_path, 3 if self.record_dir else 2)
         params = [self.params_file, run_params]
         context = rclpy.Context()
         rclpy.init(context=context, args=['--ros-args', '-p', 'use_sim_time:=true']
@@ -168,13 +173,14 @@ class Launch:
         try:
             for name, module in GRAPH_NODES:
                 self.start(name, module, params, sim_time=(name != 'diff_drive_sim'))
-            for name, cmd in self.extra_nodes:
-                self.procs.append(NodeProcess(name, cmd, self.log_dir / f'{name}.log', dict(os.environ)))
+            if self.record_dir:
+                self.start(*RECORDER_NODE, [], extra=['-p', f'output:={self.record_dir}'])
             self.progress(f'started {", ".join(f"{p.name} (pid {p.pid})" for p in self.procs)}')
             self.wait_until(lambda: monitor.graph_ready([n for n, _ in GRAPH_NODES]),
                             STARTUP_TIMEOUT_S, 'the nodes to come up')
-            if self.on_ready:
-                self.on_ready(self)
+            if self.record_dir:
+                self.wait_until(lambda: monitor.subscribed('recorder', RECORD_BEFORE_START),
+                                STARTUP_TIMEOUT_S, 'the recorder to subscribe')
             self.start(*PATH_NODE, params)
             self.wait_until(lambda: monitor.start_s is not None, STARTUP_TIMEOUT_S,
                             'the reference path')
@@ -228,9 +234,14 @@ class Launch:
             stats = json.loads(Path(stats_file).read_text())
         except (OSError, ValueError):
             stats = {}
-        return {'metrics': metrics, 'rates_hz': rates, 'plant': stats,
-                'scenario': self.scenario.name, 'controller': self.preset.name,
-                'namespace': self.namespace, 'log_dir': str(self.log_dir)}
+        out = {'metrics': metrics, 'rates_hz': rates, 'plant': stats,
+               'scenario': self.scenario.name, 'controller': self.preset.name,
+               'namespace': self.namespace, 'log_dir': str(self.log_dir)}
+        if self.record_dir:
+            from .bag import BagReader
+            out['bag'] = str(self.record_dir)
+            out['bag_counts'] = BagReader(self.record_dir).counts()
+        return out
 
 
 class NodeDied(HfuzzyError):

@@ -71,3 +71,32 @@ def run_open_loop(robot, points):
         st.t_s = t1  # no accumulated rounding in the time column
         out.append(row())
     return np.array(out)
+
+
+def run_voltage_steps(robot, steps, initial_pose=(0.0, 0.0, 0.0), end_time_s=None):
+    """Drive the plant, at rest at `initial_pose` at the first step's time, with
+    voltages held from each (t_s, left_V, right_V) to the next (what a motor
+    driver does with a command stream). Returns rows of TRAJECTORY_COLUMNS,
+    one per plant step, times as in `steps`."""
+    from .dynamics import PlantState
+    if len(steps) == 0:
+        raise ValueError('no voltages to replay')
+    x, y, th = initial_pose
+    plant = DiffDrivePlant(robot, PlantState(x_m=x, y_m=y, theta_rad=th))
+    h = robot.plant_step_s
+    t0 = float(steps[0][0])
+    end = float(end_time_s if end_time_s is not None else steps[-1][0])
+    n = int(math.floor((end - t0) / h + 1e-9))
+    st = plant.state
+    out = []
+    k_step = 0
+    for k in range(n + 1):
+        t = t0 + k * h
+        while k_step + 1 < len(steps) and steps[k_step + 1][0] <= t + 1e-9:
+            k_step += 1
+        wl, wr = plant.wheel_speeds_radps()
+        out.append((t, st.x_m, st.y_m, st.theta_rad, st.v_mps, st.w_radps, wl, wr,
+                    st.left_A, st.right_A))
+        if k < n:
+            plant.step(steps[k_step][1], steps[k_step][2])
+    return np.array(out)

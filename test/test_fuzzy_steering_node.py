@@ -1,6 +1,8 @@
 """fuzzy_steering over DDS: tracks a path in position mode, relays
 cmd_vel_in in velocity mode, switches live, idles when done or cancelled."""
 import math
+import threading
+import time
 
 import pytest
 from geometry_msgs.msg import Twist
@@ -19,21 +21,47 @@ def straight_path(start_s, length=20.0):
     return reference_to_path(SampledReference.from_reference(ref, 0.05), start_s)
 
 
+class OdomStream:
+    """Odometry at 50 Hz from a thread, at a pose the test can move."""
+
+    def __init__(self, probe):
+        self.pub = probe.publisher(Odometry, 'odom')
+        self.clock = probe.node.get_clock()
+        self.pose = None
+        self.running = True
+        self.thread = threading.Thread(target=self.loop, daemon=True)
+        self.thread.start()
+
+    def loop(self):
+        while self.running:
+            if self.pose is not None:
+                self.pub.publish(odometry_msg(self.clock.now().to_msg(), 'odom', 'base_link',
+                                              *self.pose, 0.0, 0.0, [0.0] * 6, [0.0] * 6))
+            time.sleep(0.02)
+
+    def get_subscription_count(self):
+        return self.pub.get_subscription_count()
+
+    def stop(self):
+        self.running = False
+        self.thread.join()
+
+
 @pytest.fixture
 def steering(probe, procs):
     procs.append(NodeProc(MODULE, '-p', 'controller_preset:=enhanced'))
     cmds = probe.subscribe(Twist, 'cmd_vel')
-    odom = probe.publisher(Odometry, 'odom')
+    odom = OdomStream(probe)
     path = probe.publisher(Path, 'reference_path', LATCHED_QOS)
     cmd_in = probe.publisher(Twist, 'cmd_vel_in')
     probe.spin_until(lambda: odom.get_subscription_count() > 0 and path.get_subscription_count() > 0,
                      30.0, 'fuzzy_steering to subscribe')
-    return cmds, odom, path, cmd_in
+    yield cmds, odom, path, cmd_in
+    odom.stop()
 
 
 def publish_odom(probe, odom, x=0.0, y=0.0, theta=0.0):
-    stamp = probe.node.get_clock().now().to_msg()
-    odom.publish(odometry_msg(stamp, 'odom', 'base_link', x, y, theta, 0.0, 0.0, [0.0] * 6, [0.0] * 6))
+    odom.pose = (x, y, theta)
 
 
 def now_s(probe):
@@ -117,4 +145,7 @@ def test_nan_odometry_is_dropped(probe, steering):
     probe.spin_until(lambda: len(cmds) > 3, 20.0, 'commands')
     publish_odom(probe, odom, x=math.nan)
     probe.spin_for(0.3)
+    count = len(cmds)
+    probe.spin_for(0.3)
+    assert len(cmds) == count  # NaN odometry drives no commands
     assert all(math.isfinite(c.linear.x) and math.isfinite(c.angular.z) for c in cmds)

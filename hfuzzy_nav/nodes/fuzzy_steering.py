@@ -1,5 +1,10 @@
 """fuzzy_steering: reference_path + odom to cmd_vel (position mode), or
-cmd_vel_in relayed to cmd_vel (velocity mode). `mode` switches live."""
+cmd_vel_in relayed to cmd_vel (velocity mode). `mode` switches live.
+
+A command is computed for each odometry message (at most one per
+sample_time_s of its stamps), for the reference at the odometry's stamp: the
+loop runs at the encoders' pace with no timer jitter, and stops commanding
+when odometry stops (the velocity controller then times out to 0 V)."""
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
@@ -34,11 +39,11 @@ class FuzzySteeringNode(Node):
         self.start_s = 0.0
         self.pose = None           # (x, y, theta) from odom
         self.zeros_left = 0
+        self.last_command_s = None
         self.pub = self.create_publisher(Twist, 'cmd_vel', CONTROL_QOS)
         self.create_subscription(Path, 'reference_path', self.on_path, LATCHED_QOS)
         self.create_subscription(Odometry, 'odom', self.on_odom, CONTROL_QOS)
         self.create_subscription(Twist, 'cmd_vel_in', self.on_cmd_in, CONTROL_QOS)
-        self.timer = self.create_timer(self.preset_params.preset.sample_time_s, self.on_tick)
         self.add_on_set_parameters_callback(self.on_parameters)
 
     @property
@@ -81,6 +86,12 @@ class FuzzySteeringNode(Node):
             warn_dropped(self, 'odom')
             return
         self.pose = (p.position.x, p.position.y, yaw)
+        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        min_gap = 0.5 * self.preset_params.preset.sample_time_s
+        if self.last_command_s is not None and 0.0 <= t - self.last_command_s < min_gap:
+            return
+        self.last_command_s = t
+        self.on_tick(t)
 
     def on_cmd_in(self, msg):
         if self.p['mode'] != 'velocity':
@@ -94,14 +105,14 @@ class FuzzySteeringNode(Node):
         self.reference = None
         self.zeros_left = IDLE_ZERO_COMMANDS
 
-    def on_tick(self):
+    def on_tick(self, stamp_s):
         if self.zeros_left:
             self.zeros_left -= 1
             self.pub.publish(Twist())
             return
-        if self.p['mode'] != 'position' or not self.tracking or self.pose is None:
+        if self.p['mode'] != 'position' or not self.tracking:
             return
-        t = self.get_clock().now().nanoseconds * 1e-9 - self.start_s
+        t = stamp_s - self.start_s
         if t > self.reference.end_time_s + self.p['done_after_s']:
             self.get_logger().info('reference path done')
             self.finish()

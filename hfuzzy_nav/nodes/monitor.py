@@ -55,6 +55,14 @@ class RunMonitor(Node):
         return (all(n in names for n in node_names)
                 and self.counts['odom'] > 0 and self.counts['wheel_voltages'] > 0)
 
+    def subscribed(self, node_name, topics):
+        """Whether `node_name` subscribes to every one of `topics`."""
+        for topic in topics:
+            full = self.resolve_topic_name(topic)
+            if not any(i.node_name == node_name for i in self.get_subscriptions_info_by_topic(full)):
+                return False
+        return True
+
     def mark_window(self):
         self.window_start_counts = dict(self.counts)
 

@@ -20,6 +20,8 @@ SPECS = [
     ParamSpec('sample_period_s', 0.05, "spacing of the path's pose stamps, s", low=0.001,
               high=10.0, read_only=True),
     ParamSpec('frame_id', 'odom', 'frame of the path', read_only=True),
+    ParamSpec('min_subscribers', 1, 'wait for this many reference_path subscribers before '
+              'stamping the start (discovery can take seconds)', low=0, high=100, read_only=True),
     ParamSpec('profile_period_s', 0.01, 'period of the cmd_vel_in stream in velocity mode, s',
               low=0.001, high=1.0, read_only=True),
 ]
@@ -47,11 +49,12 @@ class PathPublisherNode(Node):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def try_publish(self):
-        """Publish once the clock runs (sim time starts at 0 until /clock)."""
+        """Publish once the clock runs (sim time starts at 0 until /clock) and the
+        subscribers are matched, so the start stamp is not already past for them."""
         if self.start_s is not None:
             return
         now = self.now_s()
-        if now <= 0.0:
+        if now <= 0.0 or self.pub.get_subscription_count() < self.p['min_subscribers']:
             return
         self.start_s = now + self.p['start_delay_s']
         self.pub.publish(reference_to_path(self.sampled, self.start_s, self.p['frame_id']))
