@@ -109,6 +109,7 @@ class DiffDrivePlant:
         self._dist_t = robot.disturbance_torque_Nm
         self._dist_omega = 2.0 * math.pi * robot.disturbance_frequency_hz
         self.supply_V = robot.supply_voltage_V
+        self._step = self._build_step()
 
     def saturate(self, volts):
         s = self.supply_V
@@ -137,39 +138,70 @@ class DiffDrivePlant:
     def step(self, left_V, right_V, left_end_V=None, right_end_V=None):
         """Advance one plant step with the voltages (saturated to the supply);
         with end voltages given, the voltage ramps linearly over the step."""
-        ul0, ur0 = self.saturate(left_V), self.saturate(right_V)
-        dl = 0.0 if left_end_V is None else self.saturate(left_end_V) - ul0
-        dr = 0.0 if right_end_V is None else self.saturate(right_end_V) - ur0
-        st = self.state
-        v, w, il, ir, th = st.v_mps, st.w_radps, st.left_A, st.right_A, st.theta_rad
+        return self._step(left_V, right_V, left_end_V, right_end_V)
+
+    def _build_step(self):
+        """The step as a closure over its coefficients: plain-float arithmetic with
+        every matrix entry a local, about 2 us per step in CPython."""
+        (p00, p01, p02, p03, _, p05), (p10, p11, p12, p13, _, p15), \
+            (p20, p21, p22, p23, _, p25), (p30, p31, p32, p33, _, p35), \
+            (p40, p41, p42, p43, _, p45), (p50, p51, p52, p53, _, p55) = self._phi
+        (g00, g01, g02, g03), (g10, g11, g12, g13), (g20, g21, g22, g23), \
+            (g30, g31, g32, g33), (g40, g41, g42, g43), (g50, g51, g52, g53) = self._g0
+        (h00, h01, h02, h03), (h10, h11, h12, h13), (h20, h21, h22, h23), \
+            (h30, h31, h32, h33), (h40, h41, h42, h43), (h50, h51, h52, h53) = self._g1
+        nonlinear = self.nonlinear_inputs
+        supply = self.supply_V
         h = self.step_s
-        f0, t0 = self.nonlinear_inputs(v, w, th, st.t_s)
-        z = (v, w, il, ir, 0.0, th)
-        q = (ul0, ur0, f0, t0)
-        out = []
-        for prow, grow, g1row in zip(self._phi, self._g0, self._g1):
-            acc = (prow[0] * v + prow[1] * w + prow[2] * il + prow[3] * ir + prow[5] * th
-                   + grow[0] * q[0] + grow[1] * q[1] + grow[2] * q[2] + grow[3] * q[3])
-            if dl or dr:
-                acc += g1row[0] * dl + g1row[1] * dr
-            out.append(acc)
-        # Corrector: the nonlinear force taken linear between the start and the predicted end.
-        f1, t1 = self.nonlinear_inputs(out[0], out[1], out[5], st.t_s + h)
-        df, dt = f1 - f0, t1 - t0
-        g1 = self._g1
-        v1, w1, il1, ir1, ds, th1 = (o + g1[k][2] * df + g1[k][3] * dt for k, o in enumerate(out))
-        dth = th1 - th
-        half = 0.5 * dth
-        chord = math.sin(half) / half if abs(half) > 1e-9 else 1.0
-        heading = th + half
-        st.x_m += ds * chord * math.cos(heading)
-        st.y_m += ds * chord * math.sin(heading)
-        st.theta_rad = th1
-        st.v_mps, st.w_radps, st.left_A, st.right_A = v1, w1, il1, ir1
-        st.left_wheel_rad += self._rho_l * (ds - self._b * dth)
-        st.right_wheel_rad += self._rho_r * (ds + self._b * dth)
-        st.t_s += h
-        return st
+        b, rho_l, rho_r = self._b, self._rho_l, self._rho_r
+        sin, cos = math.sin, math.cos
+        st = self.state
+
+        def step(left_V, right_V, left_end_V=None, right_end_V=None):
+            ul = -supply if left_V < -supply else supply if left_V > supply else left_V
+            ur = -supply if right_V < -supply else supply if right_V > supply else right_V
+            v, w, il, ir, th = st.v_mps, st.w_radps, st.left_A, st.right_A, st.theta_rad
+            f0, t0 = nonlinear(v, w, th, st.t_s)
+            v1 = p00 * v + p01 * w + p02 * il + p03 * ir + p05 * th + g00 * ul + g01 * ur + g02 * f0 + g03 * t0
+            w1 = p10 * v + p11 * w + p12 * il + p13 * ir + p15 * th + g10 * ul + g11 * ur + g12 * f0 + g13 * t0
+            il1 = p20 * v + p21 * w + p22 * il + p23 * ir + p25 * th + g20 * ul + g21 * ur + g22 * f0 + g23 * t0
+            ir1 = p30 * v + p31 * w + p32 * il + p33 * ir + p35 * th + g30 * ul + g31 * ur + g32 * f0 + g33 * t0
+            ds = p40 * v + p41 * w + p42 * il + p43 * ir + p45 * th + g40 * ul + g41 * ur + g42 * f0 + g43 * t0
+            th1 = p50 * v + p51 * w + p52 * il + p53 * ir + p55 * th + g50 * ul + g51 * ur + g52 * f0 + g53 * t0
+            if left_end_V is not None or right_end_V is not None:
+                le = ul if left_end_V is None else left_end_V
+                re = ur if right_end_V is None else right_end_V
+                dl = (-supply if le < -supply else supply if le > supply else le) - ul
+                dr = (-supply if re < -supply else supply if re > supply else re) - ur
+                v1 += h00 * dl + h01 * dr
+                w1 += h10 * dl + h11 * dr
+                il1 += h20 * dl + h21 * dr
+                ir1 += h30 * dl + h31 * dr
+                ds += h40 * dl + h41 * dr
+                th1 += h50 * dl + h51 * dr
+            # Corrector: the nonlinear force taken linear between the start and the predicted end.
+            f1, t1 = nonlinear(v1, w1, th1, st.t_s + h)
+            df, dt = f1 - f0, t1 - t0
+            v1 += h02 * df + h03 * dt
+            w1 += h12 * df + h13 * dt
+            il1 += h22 * df + h23 * dt
+            ir1 += h32 * df + h33 * dt
+            ds += h42 * df + h43 * dt
+            th1 += h52 * df + h53 * dt
+            dth = th1 - th
+            half = 0.5 * dth
+            chord = sin(half) / half if abs(half) > 1e-9 else 1.0
+            heading = th + half
+            st.x_m += ds * chord * cos(heading)
+            st.y_m += ds * chord * sin(heading)
+            st.theta_rad = th1
+            st.v_mps, st.w_radps, st.left_A, st.right_A = v1, w1, il1, ir1
+            st.left_wheel_rad += rho_l * (ds - b * dth)
+            st.right_wheel_rad += rho_r * (ds + b * dth)
+            st.t_s += h
+            return st
+
+        return step
 
     def wheel_speeds_radps(self):
         st = self.state
