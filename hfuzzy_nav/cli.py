@@ -205,6 +205,26 @@ def cmd_surface(args):
     return 0
 
 
+def cmd_bench(args):
+    from .io import write_json
+    from . import bench
+    if args.bench_command == 'control':
+        md, paths = bench.bench_control(args.out)
+        print(md)
+        for p in paths:
+            print(f'written: {p}')
+    else:
+        figures = bench.bench_compute(graph=not args.no_graph, graph_duration_s=args.graph_duration)
+        text = bench.format_compute(figures)
+        print(text)
+        out = args.json or f'{args.out}/compute.json'
+        write_json(out, figures)
+        from pathlib import Path
+        Path(out).with_suffix('.txt').write_text(text + '\n')
+        print(f'written: {out}')
+    return 0
+
+
 def build_parser():
     parser = argparse.ArgumentParser(prog=PROG, description='Hierarchical fuzzy navigation of '
                                      'differential-drive robots (Lin, Huang & Chuang 2005).')
@@ -263,6 +283,19 @@ def build_parser():
     p.add_argument('--config', default='paper', help='preset: paper, enhanced or a .yaml')
     p.add_argument('--out', default='out/surfaces', help='output directory')
     p.set_defaults(func=cmd_surface)
+
+    p = sub.add_parser('bench', help='benchmarks: robustness matrix, compute costs')
+    bench_sub = p.add_subparsers(dest='bench_command', metavar='WHICH')
+    bench_sub.required = True
+    q = bench_sub.add_parser('control', help='every controller x scenario x plant perturbation')
+    q.add_argument('--out', default='bench', help='directory for the table, JSON and plot')
+    q = bench_sub.add_parser('compute', help='fuzzy evaluation, plant step, real-time factors, '
+                             'graph latency, recorder throughput')
+    q.add_argument('--out', default='bench', help='directory for compute.json/.txt')
+    q.add_argument('--json', help='write the figures here instead')
+    q.add_argument('--no-graph', action='store_true', help='skip the DDS figures')
+    q.add_argument('--graph-duration', type=float, default=60.0, help='seconds of graph run')
+    p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser('bag', help='inspect or repair a bag')
     bag_sub = p.add_subparsers(dest='bag_command', metavar='ACTION')

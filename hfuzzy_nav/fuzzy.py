@@ -51,6 +51,12 @@ class TermSet:
                                   f'vertex {b1} must lie above the vertex {b0} of {n0}')
         self._check_coverage(source, key)
         self.index = {n: i for i, n in enumerate(self.names)}
+        # A partition: no term reaches past its neighbours' vertices, so at most two
+        # adjacent terms are active anywhere (true of the paper's Figs 3-4 shapes).
+        self.is_partition = all(a1 >= b0 and c0 <= b1 for (_, b0, c0), (a1, b1, _)
+                                in zip(self.abc, self.abc[1:]))
+        arr = np.array(self.abc)
+        self._a, self._b, self._c = arr[:, 0], arr[:, 1], arr[:, 2]
         last = len(self.abc) - 1
         # (a, b, c, is_left_shoulder, is_right_shoulder) for the hot path.
         self._fast = [(a, b, c, i == 0, i == last) for i, (a, b, c) in enumerate(self.abc)]
@@ -87,6 +93,23 @@ class TermSet:
             else:
                 out.append((i, 1.0))
         return out
+
+    def adjacent_memberships(self, x):
+        """For a partition: (index i, membership of term i, of term i+1) at each x,
+        with the formulas of `active` (so the two paths agree bit for bit): on
+        [b_i, b_i+1] term i falls and term i+1 rises; beyond the outer vertices
+        the shoulders hold 1."""
+        x = np.clip(np.asarray(x, dtype=float), self.lo, self.hi)
+        n = len(self.abc)
+        i = np.clip(np.searchsorted(self._b, x, side='right') - 1, 0, n - 2)
+        b_lo, c_lo = self._b[i], self._c[i]
+        a_hi, b_hi = self._a[i + 1], self._b[i + 1]
+        with np.errstate(divide='ignore', invalid='ignore'):
+            mu_lo = np.where(x < c_lo, (c_lo - x) / (c_lo - b_lo), 0.0)
+            mu_hi = np.where(x > a_hi, (x - a_hi) / (b_hi - a_hi), 0.0)
+        mu_lo = np.where(x < b_lo, 1.0, mu_lo)    # left shoulder, below its vertex
+        mu_hi = np.where(x > b_hi, 1.0, mu_hi)    # right shoulder, above its vertex
+        return i, mu_lo, mu_hi
 
     def memberships(self, x):
         """Membership of every term at each x: array of shape (terms, len(x))."""
@@ -175,6 +198,8 @@ class FuzzySystem:
         cv = np.asarray(column_values, dtype=float).ravel()
         if rv.shape != cv.shape:
             raise ValueError(f'input arrays differ in length: {rv.size} and {cv.size}')
+        if self.rows.is_partition and self.columns.is_partition:
+            return self._evaluate_partitions(rv, cv)
         mu_r = self.rows.memberships(rv)
         mu_c = self.columns.memberships(cv)
         nums = [np.zeros(rv.size) for _ in self.centres]
@@ -186,6 +211,26 @@ class FuzzySystem:
                 w = mi * mu_c[j] if self._product else np.minimum(mi, mu_c[j])
                 for o, grid in enumerate(self.centres):
                     nums[o] += w * grid[i][j]
+                den += w
+        return tuple(num / den for num in nums)
+
+
+    def _evaluate_partitions(self, rv, cv):
+        """Batch path for partitions: only the 2 x 2 adjacent rules, summed in the
+        scalar path's order (rows, then columns, ascending), so results agree bit for bit."""
+        ir, r0, r1 = self.rows.adjacent_memberships(rv)
+        ic, c0, c1 = self.columns.adjacent_memberships(cv)
+        ncols = len(self.columns.abc)
+        flat = ir * ncols + ic
+        grids = [np.asarray(g, dtype=float).ravel() for g in self.centres]
+        nums = [np.zeros(rv.size) for _ in grids]
+        den = np.zeros(rv.size)
+        for offset_r, mi in ((0, r0), (ncols, r1)):
+            for offset_c, mj in ((0, c0), (1, c1)):
+                w = mi * mj if self._product else np.minimum(mi, mj)
+                index = flat + (offset_r + offset_c)
+                for num, grid in zip(nums, grids):
+                    num += w * grid.take(index)
                 den += w
         return tuple(num / den for num in nums)
 

@@ -39,8 +39,12 @@ def run_closed_loop(scenario, preset, robot):
     odom = preset.make_odometry(robot.wheel_radius_m, robot.half_track_m,
                                 x_m=x0, y_m=y0, theta_rad=th0)
     steering = preset.make_steering()
-    velocity = preset.make_velocity_controller(robot.supply_voltage_V)
+    velocity = preset.make_velocity_controller(robot.supply_voltage_V, robot.wheel_radius_m,
+                                               robot.half_track_m)
     reference = scenario.reference
+    sampled = SampledReference.from_reference(reference, step_s=0.01,
+                                              end_time_s=max(reference.end_time_s, scenario.duration_s))
+    steering.set_reference(sampled)
     position_mode = reference.mode == 'position'
     n = int(math.floor(scenario.duration_s / ts + 1e-9)) + 1
     rows = []
@@ -64,8 +68,6 @@ def run_closed_loop(scenario, preset, robot):
             step(u_l, u_r)
     wall = time.perf_counter() - wall0
     log = np.array(rows)
-    sampled = SampledReference.from_reference(reference, step_s=0.01,
-                                              end_time_s=max(reference.end_time_s, log[-1, 0]))
     c = LOG_COLUMNS.index
     metrics = tracking_metrics(log[:, 0], log[:, c('x_m')], log[:, c('y_m')],
                                log[:, c('theta_rad')], log[:, c('v_mps')], log[:, c('w_radps')],

@@ -34,6 +34,9 @@ class FuzzySteering:
         self.feedforward = feedforward
         self._nominal = system.evaluate(0.0, lookahead_m) if feedforward else (0.0, 0.0)
 
+    def set_reference(self, sampled):
+        """Not needed: the FS sees only the reference point."""
+
     def command(self, x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad,
                 ref_v_mps=0.0, ref_w_radps=0.0):
         """(v_d, w_d) for the robot at (x, y, theta) and the reference pose."""

@@ -130,3 +130,31 @@ def test_unknown_row_term_is_rejected():
 def test_unknown_inference_method_is_rejected():
     with pytest.raises(ConfigError, match=r"inference: unknown method 'max'"):
         two_by_three('max')
+
+
+@pytest.mark.parametrize('inference', ['min', 'product'])
+def test_paths_agree_for_overlapping_terms_that_are_not_a_partition(inference):
+    wide = {'N': [-1.0, -1.0, 0.6], 'Z': [-0.8, 0.0, 0.8], 'P': [-0.6, 1.0, 1.0]}
+    rows = TermSet('a', [-1.0, 1.0], wide)
+    cols = TermSet('b', [-1.0, 1.0], TERMS)
+    assert not rows.is_partition and cols.is_partition
+    cells = {(r, c): (f'{r}{c}',) for r in 'NZP' for c in 'NZP'}
+    centres = {'out': {f'{r}{c}': float(3 * i - j) for i, r in enumerate('NZP')
+                       for j, c in enumerate('NZP')}}
+    fs = FuzzySystem(rows, cols, RuleTable('a', 'b', ['out'], cells), centres, inference)
+    rng = np.random.default_rng(3)
+    r, c = rng.uniform(-1.2, 1.2, 3000), rng.uniform(-1.2, 1.2, 3000)
+    batch, = fs.evaluate_batch(r, c)
+    assert np.array_equal(batch, [fs.evaluate(x, y)[0] for x, y in zip(r, c)])
+
+
+def test_vertices_and_shoulders_take_the_exact_values_in_both_paths():
+    preset = load_preset('paper')
+    system = preset.steering_system
+    phis = [v for _, v, _ in system.rows.abc] + [system.rows.lo, system.rows.hi]
+    des = [v for _, v, _ in system.columns.abc] + [system.columns.hi, 99.0]
+    r, c = np.meshgrid(phis, des)
+    batch = system.evaluate_batch(r, c)
+    scalar = np.array([system.evaluate(x, y) for x, y in zip(r.ravel(), c.ravel())]).T
+    for s, b in zip(scalar, batch):
+        assert np.array_equal(s, b)

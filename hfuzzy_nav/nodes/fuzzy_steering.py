@@ -1,5 +1,7 @@
 """fuzzy_steering: reference_path + odom to cmd_vel (position mode), or
-cmd_vel_in relayed to cmd_vel (velocity mode). `mode` switches live.
+cmd_vel_in relayed to cmd_vel (velocity mode). `mode` switches live. The
+steering law is the preset's `steering.algorithm`: the paper's fuzzy
+steering, or a baseline (kanayama, pure_pursuit) for comparison.
 
 A command is computed for each odometry message (at most one per
 sample_time_s of its stamps), for the reference at the odometry's stamp: the
@@ -59,6 +61,8 @@ class FuzzySteeringNode(Node):
             return accept(False, reason)
         if preset is not None:
             self.steering = preset.make_steering()
+            if self.reference is not None:
+                self.steering.set_reference(self.reference)
         if updates.get('mode', self.p['mode']) != self.p['mode']:
             self.get_logger().info(f"mode: {self.p['mode']} -> {updates['mode']}")
             self.zeros_left = IDLE_ZERO_COMMANDS  # stop what the old mode commanded
@@ -72,10 +76,12 @@ class FuzzySteeringNode(Node):
                 self.finish()
             return
         try:
-            self.reference, self.start_s = path_to_reference(msg)
+            reference, start_s = path_to_reference(msg)
         except ValueError as exc:
             self.get_logger().error(f'reference path refused: {exc}')
             return
+        self.steering.set_reference(reference)
+        self.reference, self.start_s = reference, start_s
         self.get_logger().info(f'tracking a path of {len(msg.poses)} poses over '
                                f'{self.reference.end_time_s:.1f} s')
 

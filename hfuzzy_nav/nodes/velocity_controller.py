@@ -1,4 +1,5 @@
-"""velocity_controller: the PFLC and PFAC. cmd_vel (Twist, or TwistStamped
+"""velocity_controller: the PFLC and PFAC (or, with a baseline preset's
+`velocity_loops.type: pi`, PI wheel loops). cmd_vel (Twist, or TwistStamped
 by parameter) and the wheel speeds of joint_states to wheel_voltages
 (std_msgs/Float64MultiArray [left_V, right_V]), one output per encoder
 reading. 0 V when cmd_vel is stale or the encoders stop."""
@@ -39,7 +40,7 @@ class VelocityControllerNode(Node):
         self.preset_params = PresetParams(self, ('sample_time_s', 'velocity_loops'))
         self.specs = {s.name: s for s in SPECS + robot}
         self.specs.update(self.preset_params.by_name)
-        self.controller = self.preset_params.preset.make_velocity_controller(self.p['supply_voltage_V'])
+        self.controller = self.make_controller(self.preset_params.preset)
         self.command = (0.0, 0.0)
         self.command_time_s = None       # node clock (sim time when used)
         self.encoder_wall_s = None       # steady clock
@@ -54,6 +55,10 @@ class VelocityControllerNode(Node):
         self.create_timer(0.05, self.on_watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self.on_parameters)
 
+    def make_controller(self, preset):
+        return preset.make_velocity_controller(self.p['supply_voltage_V'], self.p['wheel_radius_m'],
+                                               self.p['half_track_m'])
+
     def on_parameters(self, params):
         updates, reason = check_updates(self.specs, params)
         if updates is None:
@@ -61,15 +66,11 @@ class VelocityControllerNode(Node):
         preset, reason = self.preset_params.try_update(updates)
         if reason:
             return accept(False, reason)
-        if preset is not None:
-            old = self.controller
-            self.controller = preset.make_velocity_controller(self.p['supply_voltage_V'])
-            for new_loop, old_loop in ((self.controller.linear, old.linear),
-                                       (self.controller.angular, old.angular)):
-                new_loop.prev_error, new_loop.integral_V = old_loop.prev_error, old_loop.integral_V
         self.p.update({k: v for k, v in updates.items() if k in self.p})
-        if 'supply_voltage_V' in updates:
-            self.controller.supply_V = updates['supply_voltage_V']
+        if preset is not None or 'supply_voltage_V' in updates:
+            old = self.controller
+            self.controller = self.make_controller(self.preset_params.preset)
+            _carry_state(old, self.controller)
         return accept()
 
     def now_s(self):
@@ -132,6 +133,15 @@ class VelocityControllerNode(Node):
         msg.layout.dim = [MultiArrayDimension(label='left_V,right_V', size=2, stride=2)]
         msg.data = [float(left_V), float(right_V)]
         self.pub.publish(msg)
+
+
+def _carry_state(old, new):
+    """A retune keeps the loops' memory (error history, integrals): no bump."""
+    if hasattr(old, 'linear') and hasattr(new, 'linear'):
+        for new_loop, old_loop in ((new.linear, old.linear), (new.angular, old.angular)):
+            new_loop.prev_error, new_loop.integral_V = old_loop.prev_error, old_loop.integral_V
+    elif hasattr(old, 'integral_V') and hasattr(new, 'integral_V'):
+        new.integral_V = list(old.integral_V)
 
 
 def main(args=None):
