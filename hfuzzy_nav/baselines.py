@@ -42,16 +42,21 @@ class PurePursuitSteering:
         self._last = 0
 
     def set_reference(self, sampled):
-        gx, gy, _, _ = sampled.path_points(0.02)
+        self.spacing_m = 0.02
+        gx, gy, _, _ = sampled.path_points(self.spacing_m)
         self.px, self.py = gx.tolist(), gy.tolist()
         self.s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(gx), np.diff(gy)))]).tolist()
         self._last = 0
 
+    SEARCH_M = 1.0  # how far ahead of the last nearest point to look
+
     def _nearest_index(self, x, y):
-        """Nearest path point, searched forward from the last one (the path is followed in order)."""
+        """Nearest path point within SEARCH_M ahead of the last one: the path is
+        followed in order, and a path that crosses or closes on itself (figure
+        eight, square) must not make the robot skip a lap."""
         px, py = self.px, self.py
         best, best_d = self._last, math.inf
-        end = min(len(px), self._last + 400)
+        end = min(len(px), self._last + int(self.SEARCH_M / self.spacing_m) + 1)
         for i in range(self._last, end):
             d = (px[i] - x) ** 2 + (py[i] - y) ** 2
             if d < best_d:

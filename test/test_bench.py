@@ -1,0 +1,43 @@
+"""The benchmarks produce their tables and figures (timing targets are shown
+by the benchmarks themselves, not asserted here)."""
+import json
+import subprocess
+import sys
+
+from hfuzzy_nav.bench import control_matrix, matrix_markdown, simpful_system
+from hfuzzy_nav.controller import load_preset
+from ros_harness import ROOT
+
+
+def test_control_matrix_covers_every_case_and_controller():
+    rows, cases = control_matrix(controllers=('paper', 'kanayama'), scenarios=['circle'],
+                                 progress=False)
+    assert len(cases) == 7 and len(rows) == 14
+    md = matrix_markdown(rows, cases, controllers=('paper', 'kanayama'))
+    for case in cases:
+        assert f'| {case} |' in md and f'| circle | {case} |' in md
+    # The perturbations really change the plant: the payload run differs from nominal.
+    by = {(r['case'], r['controller']): r['metrics']['max_position_error_m'] for r in rows}
+    assert by[('payload +50 kg', 'paper')] != by[('nominal', 'paper')]
+
+
+def test_simpful_builds_the_same_steering_system():
+    system = load_preset('paper').steering_system
+    sim = simpful_system(system)
+    for phi, d in ((0.3, 0.25), (-1.0, 0.7), (2.5, 0.05)):
+        assert sim(phi, d) == tuple(__import__('pytest').approx(v, abs=1e-9)
+                                    for v in system.evaluate(phi, d))
+
+
+def test_bench_compute_writes_its_figures(tmp_path):
+    out = subprocess.run([sys.executable, '-m', 'hfuzzy_nav.cli', 'bench', 'compute', '--no-graph',
+                          '--json', tmp_path / 'c.json'], capture_output=True, text=True, cwd=ROOT,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr
+    figures = json.loads((tmp_path / 'c.json').read_text())
+    for key in ('fs_scalar_us', 'fs_batch_us', 'simpful_us', 'speedup_vs_simpful', 'plant_step_us',
+                's_curve_real_time_factor', 'graph_latency_p50_ms', 'graph_latency_p99_ms',
+                'recorder_msgs_per_s'):
+        assert key in figures
+    assert figures['fs_scalar_us'] > 0 and figures['speedup_vs_simpful'] > 1
+    assert 'targets:' in out.stdout and (tmp_path / 'c.txt').is_file()
