@@ -298,6 +298,22 @@ def recorder_figures(rate_hz=2000.0, seconds=5.0, work_dir=None):
             'recorder_recorded': recorded, 'recorder_lost': sent - recorded}
 
 
+def recorder_sweep(rates_hz=(1000.0, 2000.0, 5000.0, 10000.0), seconds=4.0):
+    """The highest offered rate the recorder kept in full, and the first it did not."""
+    best, trials = None, []
+    for rate in rates_hz:
+        r = recorder_figures(rate, seconds)
+        trials.append(dict(r, offered_hz=rate))
+        if r['recorder_lost']:
+            break
+        best = r
+    out = dict(best or trials[-1])
+    out['recorder_trials'] = trials
+    if best is None:
+        out['recorder_msgs_per_s'] = None
+    return out
+
+
 def bench_compute(graph=True, graph_duration_s=60.0, progress=print):
     figures = {}
     progress('fuzzy steering: scalar, numpy batch, simpful ...')
@@ -311,8 +327,8 @@ def bench_compute(graph=True, graph_duration_s=60.0, progress=print):
     if graph:
         progress(f'node graph: {graph_duration_s:.0f} s of the s_curve at 100 Hz over DDS ...')
         figures.update(graph_figures(graph_duration_s))
-        progress('recorder throughput ...')
-        figures.update(recorder_figures())
+        progress('recorder throughput: 1,000 to 10,000 msgs/s until one is lost ...')
+        figures.update(recorder_sweep())
     else:
         figures.update(graph_latency_p50_ms=None, graph_latency_p99_ms=None, recorder_msgs_per_s=None)
     return figures
@@ -341,6 +357,9 @@ def format_compute(f):
     if f.get('recorder_msgs_per_s') is not None:
         lines.append(f"  recorder                       {f['recorder_msgs_per_s']:.0f} msgs/s sustained, "
                      f"{f['recorder_lost']} of {f['recorder_sent']} lost")
+        for t in f.get('recorder_trials', []):
+            lines.append(f"    offered {t['offered_hz']:7.0f}/s: kept {t['recorder_recorded']} of "
+                         f"{t['recorder_sent']} ({t['recorder_msgs_per_s']:.0f}/s)")
     lines.append('  targets:')
     for key, op, target in TARGETS:
         v = f.get(key)
