@@ -28,6 +28,12 @@ def quaternion_to_yaw(q):
     return math.atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
 
 
+def planar_pose(pose):
+    """(x, y, yaw) of a geometry_msgs/Pose, or None when any of them is not finite."""
+    x, y, yaw = pose.position.x, pose.position.y, quaternion_to_yaw(pose.orientation)
+    return (x, y, yaw) if math.isfinite(x) and math.isfinite(y) and math.isfinite(yaw) else None
+
+
 def reference_to_path(sampled, start_time_s, frame_id='odom'):
     """A nav_msgs/Path whose pose stamps are when the robot should be there."""
     msg = Path()

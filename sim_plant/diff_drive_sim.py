@@ -19,10 +19,10 @@ from std_msgs.msg import Float64MultiArray
 
 from hfuzzy_nav.config import unflatten
 from hfuzzy_nav.errors import HfuzzyError
-from hfuzzy_nav.nodes.common import (CLOCK_QOS, CONTROL_QOS, StartupError, accept, declare,
+from hfuzzy_nav.nodes.common import (CLOCK_QOS, CONTROL_QOS, StartupError, declare,
                                      finite, run, warn_dropped)
 from hfuzzy_nav.params import ParamSpec, specs_from_tree
-from hfuzzy_nav.ros_conversions import odometry_msg, s_to_stamp
+from hfuzzy_nav.ros_conversions import odometry_msg, s_to_stamp, stamp_to_s
 from .dynamics import DiffDrivePlant, PlantState
 from .encoders import Encoders
 from .params import load_robot_dict, robot_from_dict
@@ -125,7 +125,7 @@ class DiffDriveSimNode(Node):
             self.clock_pub.publish(clock)
         st = self.plant.state
         left, right = self.encoders.read(st.left_wheel_rad, st.right_wheel_rad)
-        t = stamp.sec + stamp.nanosec * 1e-9
+        t = stamp_to_s(stamp)
         prev, self.last_reading = self.last_reading, (t, left, right)
         if prev is not None and t > prev[0]:
             vel = [(left - prev[1]) / (t - prev[0]), (right - prev[2]) / (t - prev[0])]

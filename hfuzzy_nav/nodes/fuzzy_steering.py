@@ -12,9 +12,8 @@ from nav_msgs.msg import Odometry, Path
 from rclpy.node import Node
 
 from ..params import ParamSpec
-from ..ros_conversions import path_to_reference, quaternion_to_yaw
-from .common import (CONTROL_QOS, LATCHED_QOS, accept, check_updates, declare, finite, run,
-                     warn_dropped)
+from ..ros_conversions import path_to_reference, planar_pose, stamp_to_s
+from .common import CONTROL_QOS, LATCHED_QOS, accept, declare, finite, run, warn_dropped
 from .preset_params import PresetParams
 
 MODES = ('position', 'velocity')
@@ -53,10 +52,7 @@ class FuzzySteeringNode(Node):
         return self.reference is not None
 
     def on_parameters(self, params):
-        updates, reason = check_updates(self.specs, params)
-        if updates is None:
-            return accept(False, reason)
-        preset, reason = self.preset_params.try_update(updates)
+        updates, preset, reason = self.preset_params.check_parameters(self.specs, params)
         if reason:
             return accept(False, reason)
         if preset is not None:
@@ -86,13 +82,12 @@ class FuzzySteeringNode(Node):
                                f'{self.reference.end_time_s:.1f} s')
 
     def on_odom(self, msg):
-        p = msg.pose.pose
-        yaw = quaternion_to_yaw(p.orientation)
-        if not finite(p.position.x, p.position.y, yaw):
+        pose = planar_pose(msg.pose.pose)
+        if pose is None:
             warn_dropped(self, 'odom')
             return
-        self.pose = (p.position.x, p.position.y, yaw)
-        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        self.pose = pose
+        t = stamp_to_s(msg.header.stamp)
         min_gap = 0.5 * self.preset_params.preset.sample_time_s
         if self.last_command_s is not None and 0.0 <= t - self.last_command_s < min_gap:
             return

@@ -7,7 +7,7 @@ from sensor_msgs.msg import JointState
 
 from ..odometry import INTEGRATIONS, DeadReckoning
 from ..params import ParamSpec
-from ..ros_conversions import odometry_msg, quaternion_to_yaw, stamp_to_s
+from ..ros_conversions import odometry_msg, planar_pose, stamp_to_s
 from .common import CONTROL_QOS, accept, check_updates, declare, finite, run, warn_dropped
 from .robot_params import robot_specs
 
@@ -77,12 +77,11 @@ class OdometryNode(Node):
                                       self.p['pose_variance'], self.p['twist_variance']))
 
     def on_correction(self, msg):
-        pose = msg.pose.pose
-        yaw = quaternion_to_yaw(pose.orientation)
-        if not finite(pose.position.x, pose.position.y, yaw):
+        pose = planar_pose(msg.pose.pose)
+        if pose is None:
             warn_dropped(self, 'pose_correction')
             return
-        self.dead_reckoning.correct(pose.position.x, pose.position.y, yaw, self.p['correction_gain'])
+        self.dead_reckoning.correct(*pose, self.p['correction_gain'])
 
 
 def main(args=None):

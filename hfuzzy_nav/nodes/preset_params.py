@@ -4,11 +4,11 @@ parameter of its own, declared with the preset's value as default, so a
 parameter file or a live update can retune any gain or term."""
 import copy
 
-from ..config import flatten, set_dotted
+from ..config import set_dotted
 from ..controller import ControllerPreset, load_preset_dict, preset_path
 from ..errors import HfuzzyError
 from ..params import ParamSpec, specs_from_tree
-from .common import StartupError, declare
+from .common import StartupError, check_updates, declare
 
 PRESET_SPEC = ParamSpec('controller_preset', 'paper',
                         'controller preset: paper, enhanced or a path to a preset .yaml',
@@ -49,6 +49,17 @@ class PresetParams:
             set_dotted(data, name.split('.'), value, source='parameter')
         return data
 
+    def check_parameters(self, node_specs, params):
+        """(updates, new preset or None, None) or (None, None, reason) for a
+        set-parameters request touching the node's own or the preset's keys."""
+        updates, reason = check_updates(node_specs, params)
+        if updates is None:
+            return None, None, reason
+        preset, reason = self.try_update(updates)
+        if reason:
+            return None, None, reason
+        return updates, preset, None
+
     def try_update(self, updates):
         """(new ControllerPreset, None) or (None, reason) for validated updates."""
         relevant = {k: v for k, v in updates.items() if k in self.by_name}
@@ -62,5 +73,3 @@ class PresetParams:
         self.data, self.preset = candidate, preset
         return preset, None
 
-    def current(self):
-        return flatten({k: v for k, v in self.data.items() if k in {s.split('.')[0] for s in self.by_name}})

@@ -13,7 +13,8 @@ from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from ..odometry import body_velocity
 from ..params import ParamSpec
-from .common import CONTROL_QOS, accept, check_updates, declare, finite, run, warn_dropped
+from ..ros_conversions import stamp_to_s
+from .common import CONTROL_QOS, accept, declare, finite, run, warn_dropped
 from .preset_params import PresetParams
 from .robot_params import robot_specs
 
@@ -60,10 +61,7 @@ class VelocityControllerNode(Node):
                                                self.p['half_track_m'])
 
     def on_parameters(self, params):
-        updates, reason = check_updates(self.specs, params)
-        if updates is None:
-            return accept(False, reason)
-        preset, reason = self.preset_params.try_update(updates)
+        updates, preset, reason = self.preset_params.check_parameters(self.specs, params)
         if reason:
             return accept(False, reason)
         self.p.update({k: v for k, v in updates.items() if k in self.p})
@@ -87,7 +85,7 @@ class VelocityControllerNode(Node):
         i, j = msg.name.index(self.p['left_joint']), msg.name.index(self.p['right_joint'])
         if len(msg.velocity) > max(i, j):
             return msg.velocity[i], msg.velocity[j]
-        t = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
+        t = stamp_to_s(msg.header.stamp)
         left, right = msg.position[i], msg.position[j]
         prev, self.last_positions = self.last_positions, (t, left, right)
         if prev is None or t <= prev[0]:
