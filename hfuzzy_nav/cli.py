@@ -318,6 +318,8 @@ def main(argv=None):
         return 2
     except KeyboardInterrupt:
         return 130
+    except BrokenPipeError:  # `hfuzzy-nav ... | head`
+        return 0
 
 
 if __name__ == '__main__':

@@ -72,9 +72,6 @@ class TermSet:
                                   'no rule would fire there')
             reach = max(reach, c)
 
-    def clamp(self, x):
-        return self.lo if x < self.lo else self.hi if x > self.hi else x
-
     def active(self, x):
         """[(term index, membership)] of the terms with membership > 0 at x."""
         x = self.lo if x < self.lo else self.hi if x > self.hi else x

@@ -169,7 +169,6 @@ class Launch:
         executor.add_node(monitor)
         spinner = threading.Thread(target=executor.spin, daemon=True)
         spinner.start()
-        codes = {}
         try:
             for name, module in GRAPH_NODES:
                 self.start(name, module, params, sim_time=(name != 'diff_drive_sim'))
@@ -181,7 +180,8 @@ class Launch:
             if self.record_dir:
                 self.wait_until(lambda: monitor.subscribed('recorder', RECORD_BEFORE_START),
                                 STARTUP_TIMEOUT_S, 'the recorder to subscribe')
-            self.start(*PATH_NODE, params)
+            path_proc = self.start(*PATH_NODE, params)
+            self.progress(f'started {path_proc.name} (pid {path_proc.pid})')
             self.wait_until(lambda: monitor.start_s is not None, STARTUP_TIMEOUT_S,
                             'the reference path')
             start = monitor.start_s
@@ -249,7 +249,7 @@ class NodeDied(HfuzzyError):
         tail = proc.tail()
         super().__init__(f'node {proc.name} (pid {proc.pid}) died with status {code}'
                          + (f': {tail.splitlines()[-1]}' if tail else ''))
-        self.node_name, self.code, self.log_tail = proc.name, code, tail
+        self.node_name, self.code = proc.name, code
 
 
 def format_rates(result):

@@ -6,7 +6,6 @@ import math
 
 import numpy as np
 
-from .odometry import wrap_angle
 
 
 class Segment:
@@ -270,8 +269,3 @@ class SampledReference:
 
 def wrap_array(a):
     return (np.asarray(a) + math.pi) % (2.0 * math.pi) - math.pi
-
-
-__all__ = ['Segment', 'line', 'arc', 'SegmentPath', 'TrapezoidSpeed', 'PathReference',
-           'PiecewiseLinear', 'VelocityProfileReference', 'SampledReference', 'wrap_array',
-           'wrap_angle']

@@ -23,9 +23,6 @@ class RunResult:
     metrics: dict
     reference: SampledReference
 
-    def column(self, name):
-        return self.log[:, self.columns.index(name)]
-
 
 def run_closed_loop(scenario, preset, robot):
     """Simulate `scenario` with the controller `preset` on the plant `robot`."""

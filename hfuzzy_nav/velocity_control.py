@@ -24,7 +24,6 @@ class VelocityLoop:
     def reset(self):
         self.prev_error = None
         self.integral_V = 0.0
-        self.last_fuzzy = 0.0
 
     def step(self, desired, measured):
         """Drive signal in volts (before mixing and saturation)."""
@@ -33,7 +32,6 @@ class VelocityLoop:
         self.prev_error = e
         en, den = e * self.inv_e, de * self.inv_de
         f = self.system.evaluate(math.atan2(den, en), math.hypot(en, den))[0]
-        self.last_fuzzy = f
         if self.ki:
             self.integral_V += self.ki * e * self.ts
         return self.k * desired + self.c * f + self.integral_V

@@ -1,5 +1,5 @@
 """Robot and plant parameters, loaded and validated from config/robot.yaml."""
-from dataclasses import dataclass, fields, replace
+from dataclasses import dataclass, fields
 
 from hfuzzy_nav.config import Section, config_dir, deep_merge, load_yaml
 
@@ -58,9 +58,6 @@ class RobotParams:
         return (self.carried_mass_kg * self.com_offset_m ** 2
                 + 2.0 * self.wheel_mass_kg * self.half_track_m ** 2
                 + self.body_inertia_kgm2 + 2.0 * self.wheel_diameter_inertia_kgm2)
-
-    def with_swapped_motors(self):
-        return replace(self, left_motor=self.right_motor, right_motor=self.left_motor)
 
 
 MOTOR_KEYS = {f.name for f in fields(MotorParams)}

@@ -36,7 +36,7 @@ def test_s_curve_over_dds_matches_the_in_process_run(tmp_path):
     assert graph['rates_hz']['wheel_voltages'] > 90.0 and graph['rates_hz']['joint_states'] > 90.0
     assert graph['loop']['replies'] > 1000
     pids = started_pids(out.stdout)
-    assert len(pids) == 4
+    assert len(pids) == 5  # the four graph nodes and the path publisher
     assert not any(pid_alive(p) for p in pids)
 
 
@@ -47,4 +47,17 @@ def test_a_node_that_dies_is_named_and_the_launch_fails(tmp_path):
     out = launch('s_curve', '--params', params, '--log-dir', tmp_path / 'logs', timeout=90)
     assert out.returncode == 2
     assert 'node velocity_controller' in out.stderr and 'cmd_vel_timeout_s' in out.stderr and 'Traceback' not in out.stderr
+    assert not any(pid_alive(p) for p in started_pids(out.stdout))
+
+
+def test_velocity_mode_tracks_the_fig_6_profile_through_the_graph(tmp_path):
+    out = launch('velocity_profile', '--rate', '2', '--json', tmp_path / 'v.json',
+                 '--log-dir', tmp_path / 'logs')
+    assert out.returncode == 0, out.stdout + out.stderr
+    graph = json.loads((tmp_path / 'v.json').read_text())
+    local = run_closed_loop(load_scenario('velocity_profile'), load_preset('paper'),
+                            load_robot()).metrics
+    assert graph['v_rms_error_mps'] <= 0.05
+    assert graph['w_rms_error_radps'] <= 1.5 * local['w_rms_error_radps']
+    assert graph['rates_hz']['cmd_vel'] > 50.0  # the profile was relayed as cmd_vel
     assert not any(pid_alive(p) for p in started_pids(out.stdout))
