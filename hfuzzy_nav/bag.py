@@ -2,7 +2,6 @@
 flushed often), reading, and repairing a bag left without its footer or its
 metadata.yaml. No rclpy in here; messages stay CDR bytes until decoded with
 rosbags' typestore."""
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -84,11 +83,12 @@ def mcap_name(bag_dir):
 class BagWriter:
     """Writes a rosbag2 directory: `<name>_0.mcap` plus `metadata.yaml` on close.
 
-    Chunks are 32 KiB and the file is flushed every `flush_period_s` (0.5 s),
-    so a process killed with SIGKILL loses at most about that much.
+    Chunks are at most 32 KiB; call `flush()` periodically (the recorder
+    does, every 0.5 s): a process killed with SIGKILL loses only what came
+    after the last flush, and `repair` recovers the rest.
     """
 
-    def __init__(self, bag_dir, chunk_size=32 * 1024, flush_period_s=0.5, overwrite=False):
+    def __init__(self, bag_dir, chunk_size=32 * 1024, overwrite=False):
         self.dir = Path(bag_dir)
         if self.dir.exists() and any(self.dir.iterdir()) and not overwrite:
             raise BagError(f'{self.dir}: already exists and is not empty')
@@ -97,8 +97,6 @@ class BagWriter:
         self.stream = open(self.file.path, 'wb')
         self.writer = McapWriter(self.stream, chunk_size=chunk_size)
         self.writer.start(profile='ros2', library='hfuzzy_nav')
-        self.flush_period_s = flush_period_s
-        self.last_flush = time.monotonic()
         self.schemas = {}
         self.closed = False
 
@@ -124,12 +122,9 @@ class BagWriter:
         self.writer.add_message(topic.channel_id, log_time=log_time_ns, data=bytes(data),
                                 publish_time=publish_time_ns or log_time_ns, sequence=topic.count)
         self.file.seen(topic, log_time_ns)
-        if time.monotonic() - self.last_flush >= self.flush_period_s:
-            self.flush()
 
     def flush(self):
         self.writer.flush()  # ends the chunk in progress and flushes the file
-        self.last_flush = time.monotonic()
 
     def close(self):
         if self.closed:

@@ -9,7 +9,7 @@ from .reference import (PathReference, SegmentPath, TrapezoidSpeed, VelocityProf
                         arc, line)
 
 SCENARIO_KEYS = {'name', 'description', 'mode', 'path', 'speed_mps', 'accel_mps2', 'v_mps',
-                 'w_radps', 'initial_pose', 'duration_s', 'plant', 'settle_time_s'}
+                 'w_radps', 'initial_pose', 'duration_s', 'plant'}
 
 
 @dataclass

@@ -78,6 +78,13 @@ def check_updates(specs_by_name, params):
     return updates, None
 
 
+def message_class(msgtype):
+    """The rclpy message class of 'pkg/msg/Name'."""
+    pkg, kind, name = msgtype.split('/')
+    module = __import__(f'{pkg}.{kind}', fromlist=[name])
+    return getattr(module, name)
+
+
 def accept(ok=True, reason=''):
     return SetParametersResult(successful=ok, reason=reason)
 

@@ -10,9 +10,8 @@ from rosgraph_msgs.msg import Clock as ClockMsg
 from ..bag import BagReader
 from ..errors import HfuzzyError
 from ..ros_conversions import s_to_stamp
-from .common import CLOCK_QOS
+from .common import CLOCK_QOS, message_class
 from .qos_conversions import dict_to_profile
-from .recorder import _message_class
 
 CLOCK_PERIOD_S = 0.01
 
@@ -53,7 +52,7 @@ class Player(Node):
                 profiles = []
             qos = dict_to_profile(profiles[0] if profiles else {})
             try:
-                cls = _message_class(msgtype)
+                cls = message_class(msgtype)
             except (ImportError, AttributeError, ValueError):
                 raise HfuzzyError(f'{bag}: topic {topic} has a type this machine lacks: {msgtype}') from None
             self.pubs[topic] = self.create_publisher(cls, self.remaps.get(topic, topic), qos)

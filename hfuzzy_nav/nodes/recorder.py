@@ -1,6 +1,7 @@
 """recorder: raw subscriptions (no deserialisation) to the graph's topics,
-or the ones named, written to a rosbag2 MCAP bag. SIGINT finalises the bag
-and prints message counts per topic; SIGKILL loses at most ~0.5 s."""
+or the ones named, written to a rosbag2 MCAP bag. The file is flushed every
+flush_period_s, so SIGKILL loses at most that much; SIGINT finalises the bag
+and prints message counts per topic."""
 import sys
 
 from rclpy.clock import Clock, ClockType
@@ -8,7 +9,7 @@ from rclpy.node import Node
 
 from ..bag import BagError, BagWriter
 from ..params import ParamSpec
-from .common import StartupError, declare, run
+from .common import StartupError, declare, message_class, run
 from .qos_conversions import profile_to_dict, request_for_offers
 
 GRAPH_TOPICS = ['joint_states', 'ground_truth/odom', 'odom', 'cmd_vel', 'cmd_vel_in',
@@ -52,7 +53,7 @@ class RecorderNode(Node):
             msgtype = types[topic][0]
             try:
                 info = self.writer.add_topic(topic, msgtype, [profile_to_dict(q) for q in offers])
-                msg_class = _message_class(msgtype)
+                msg_class = message_class(msgtype)
             except (BagError, ImportError, AttributeError) as exc:
                 self.get_logger().error(f'cannot record {topic}: {exc}')
                 self.subs[topic] = None
@@ -79,12 +80,6 @@ class RecorderNode(Node):
         missing = [t for t in self.wanted if t not in self.subs]
         if missing:
             print(f'  never published: {", ".join(missing)}', file=sys.stderr)
-
-
-def _message_class(msgtype):
-    pkg, kind, name = msgtype.split('/')
-    module = __import__(f'{pkg}.{kind}', fromlist=[name])
-    return getattr(module, name)
 
 
 def main(args=None):
