@@ -124,3 +124,23 @@ def test_live_retune_changes_the_output_and_bad_values_are_refused(probe, contro
     terms = probe.set_parameters('velocity_controller',
                                  velocity_loops__inputs__r__terms__PS=[0.7, 0.5, 1.0])
     assert not terms[0].successful and 'vertices out of order' in terms[0].reason
+
+
+def test_twist_stamped_commands_when_configured(probe, procs):
+    from geometry_msgs.msg import TwistStamped
+    procs.append(NodeProc(MODULE, '-p', 'cmd_vel_stamped:=true'))
+    volts = probe.subscribe(Float64MultiArray, 'wheel_voltages')
+    cmd = probe.publisher(TwistStamped, 'cmd_vel')
+    enc = Encoders(probe)
+    try:
+        probe.spin_until(lambda: cmd.get_subscription_count() > 0, 30.0, 'the controller')
+        msg = TwistStamped()
+        msg.twist.linear.x = 0.8
+        end = time.monotonic() + 0.6
+        while time.monotonic() < end:
+            msg.header.stamp = probe.node.get_clock().now().to_msg()
+            cmd.publish(msg)
+            probe.spin_for(0.02)
+        assert volts and volts[-1].data[0] > 1.0
+    finally:
+        enc.stop()
