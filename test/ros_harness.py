@@ -53,6 +53,24 @@ class NodeProc:
         return self.proc.returncode
 
 
+def start_cli(*args):
+    """`hfuzzy-nav ARGS` in a process of its own (for commands that talk DDS)."""
+    return subprocess.Popen([sys.executable, '-m', 'hfuzzy_nav.cli', *map(str, args)], cwd=ROOT,
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+
+
+def wait_cli(probe, proc, timeout=60.0):
+    """Spin the probe until `proc` ends; returns its exit status (kills it on timeout)."""
+    try:
+        probe.spin_until(lambda: proc.poll() is not None, timeout, 'the command')
+        probe.spin_for(0.3)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait(10)
+    return proc.returncode
+
+
 def pid_alive(pid):
     try:
         os.kill(pid, 0)

@@ -1,13 +1,11 @@
 """`hfuzzy-nav play`: recorded timing, --clock from the bag time, --loop."""
-import subprocess
-import sys
 import time
 
 from geometry_msgs.msg import Twist
 from rosgraph_msgs.msg import Clock
 
 from hfuzzy_nav.nodes.common import CLOCK_QOS
-from ros_harness import ROOT
+from ros_harness import start_cli, wait_cli
 from test_bag_format import write_bag
 
 
@@ -18,16 +16,8 @@ def test_play_keeps_the_recorded_timing_and_publishes_a_clock(tmp_path, probe):
     clocks = probe.subscribe(Clock, '/clock', CLOCK_QOS)
     arrivals = []
     probe.node.create_subscription(Twist, '/cmd_vel', lambda m: arrivals.append(time.monotonic()), 10)
-    play = subprocess.Popen([sys.executable, '-m', 'hfuzzy_nav.cli', 'play', str(bag), '--clock',
-                             '--topics', '/cmd_vel', '--delay', '2.0'], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    try:
-        probe.spin_until(lambda: play.poll() is not None, 60.0, 'the player')
-        probe.spin_for(0.3)
-    finally:
-        if play.poll() is None:
-            play.kill()
-    assert play.returncode == 0, play.stderr.read().decode()
+    play = start_cli('play', bag, '--clock', '--topics', '/cmd_vel', '--delay', '2.0')
+    assert wait_cli(probe, play) == 0, play.stderr.read().decode()
     assert len(cmds) == 100 and [m.linear.x for m in cmds][:3] == [0.0, 0.01, 0.02]
     assert 0.8 < arrivals[-1] - arrivals[0] < 1.5   # recorded span 0.99 s, played in real time
     stamps = [c.clock.sec + c.clock.nanosec * 1e-9 for c in clocks]
@@ -38,9 +28,7 @@ def test_play_loops_and_scales_the_rate(tmp_path, probe):
     bag = tmp_path / 'b'
     write_bag(bag, n=50)
     cmds = probe.subscribe(Twist, '/cmd_vel')
-    play = subprocess.Popen([sys.executable, '-m', 'hfuzzy_nav.cli', 'play', str(bag), '--loop',
-                             '--rate', '5', '--topics', '/cmd_vel', '--delay', '2.0'], cwd=ROOT,
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    play = start_cli('play', bag, '--loop', '--rate', '5', '--topics', '/cmd_vel', '--delay', '2.0')
     try:
         probe.spin_until(lambda: len(cmds) >= 120, 60.0, 'two loops')
     finally:

@@ -13,7 +13,7 @@ from nav_msgs.msg import Odometry
 from rosbags.rosbag2 import Reader
 
 from hfuzzy_nav.bag import BagReader, decode
-from ros_harness import ROOT, NodeProc
+from ros_harness import ROOT, NodeProc, start_cli, wait_cli
 
 COMPARED = ('max_position_error_m', 'rms_position_error_m', 'max_cross_track_error_m',
             'max_orientation_error_rad', 'v_rms_error_mps', 'w_rms_error_radps')
@@ -81,16 +81,9 @@ def test_replayed_joint_states_reproduce_the_recorded_odometry(recorded, probe, 
     bag, _, tmp = recorded
     procs.append(NodeProc('hfuzzy_nav.nodes.odometry', '-r', '__ns:=/replay', log_dir=tmp))
     replayed = probe.subscribe(Odometry, '/replay/odom')
-    play = subprocess.Popen([sys.executable, '-m', 'hfuzzy_nav.cli', 'play', str(bag), '--rate', '2',
-                             '--topics', '/joint_states', '--remap', '/joint_states:=/replay/joint_states',
-                             '--delay', '2.0'], cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
-    try:
-        probe.spin_until(lambda: play.poll() is not None, 120.0, 'the player')
-        probe.spin_for(0.5)
-    finally:
-        if play.poll() is None:
-            play.kill()
-    assert play.returncode == 0, play.stderr.read().decode()
+    play = start_cli('play', bag, '--rate', '2', '--topics', '/joint_states',
+                     '--remap', '/joint_states:=/replay/joint_states', '--delay', '2.0')
+    assert wait_cli(probe, play, 120.0) == 0, play.stderr.read().decode()
     recorded_odom = [decode(m) for m in BagReader(bag).messages(['/odom'])]
     by_stamp = {(o.header.stamp.sec, o.header.stamp.nanosec): o for o in recorded_odom}
     matched = [(by_stamp[(r.header.stamp.sec, r.header.stamp.nanosec)], r) for r in replayed
