@@ -7,6 +7,7 @@ import numpy as np
 from .bag import BagError, BagReader, decode
 from .metrics import tracking_metrics
 from .reference import SampledReference
+from .ros_conversions import path_to_reference
 
 
 @dataclass
@@ -45,7 +46,6 @@ def load_run(bag):
     path_topic = _find(reader, 'reference_path')
     if path_topic is None:
         raise BagError(f'{bag}: no reference_path topic: nothing to compare against')
-    from .ros_conversions import path_to_reference
     reference = start = None
     for m in reader.messages([path_topic]):
         msg = decode(m)  # rosbags' Path has the attributes path_to_reference reads

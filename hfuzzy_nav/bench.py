@@ -75,6 +75,14 @@ def control_matrix(controllers=CONTROLLERS, scenarios=None, progress=True):
     return rows, list(cases)
 
 
+def case_means(rows, cases, controllers=CONTROLLERS):
+    """{case: {controller: mean over the scenarios of the max position error}}."""
+    scenarios = sorted({r['scenario'] for r in rows})
+    by = {(r['scenario'], r['case'], r['controller']): r['metrics'] for r in rows}
+    return {case: {c: statistics.mean(by[(s, case, c)]['max_position_error_m'] for s in scenarios)
+                   for c in controllers} for case in cases}
+
+
 def matrix_markdown(rows, cases, controllers=CONTROLLERS):
     """The full table (per scenario and case) and a summary over scenarios."""
     def cell(m):
@@ -86,9 +94,7 @@ def matrix_markdown(rows, cases, controllers=CONTROLLERS):
     lines = ['### Summary: mean over the scenarios of the max position error (m); best in bold', '',
              '| case | ' + ' | '.join(controllers) + ' |',
              '|---' * (len(controllers) + 1) + '|']
-    for case in cases:
-        means = {c: statistics.mean(by[(s, case, c)]['max_position_error_m'] for s in scenarios)
-                 for c in controllers}
+    for case, means in case_means(rows, cases, controllers).items():
         best = min(means.values())
         lines.append(f'| {case} | ' + ' | '.join(
             (f'**{means[c]:.3f}**' if means[c] == best else f'{means[c]:.3f}') for c in controllers) + ' |')
@@ -102,17 +108,15 @@ def matrix_markdown(rows, cases, controllers=CONTROLLERS):
 
 
 def matrix_plot(rows, cases, path, controllers=CONTROLLERS):
-    from .plots import _pyplot, _save
-    plt = _pyplot()
-    scenarios = sorted({r['scenario'] for r in rows})
-    by = {(r['scenario'], r['case'], r['controller']): r['metrics'] for r in rows}
+    from .plots import pyplot, save_figure
+    plt = pyplot()
+    means = case_means(rows, cases, controllers)
     fig, ax = plt.subplots(figsize=(11, 5))
     width = 0.8 / len(controllers)
     x = np.arange(len(cases))
     for k, c in enumerate(controllers):
-        means = [statistics.mean(by[(s, case, c)]['max_position_error_m'] for s in scenarios)
-                 for case in cases]
-        ax.bar(x + (k - (len(controllers) - 1) / 2) * width, means, width, label=c)
+        ax.bar(x + (k - (len(controllers) - 1) / 2) * width, [means[case][c] for case in cases],
+               width, label=c)
     ax.set_xticks(x)
     ax.set_xticklabels(cases, rotation=20, ha='right')
     ax.set_yscale('log')
@@ -120,7 +124,7 @@ def matrix_plot(rows, cases, path, controllers=CONTROLLERS):
     ax.set_title('Robustness: controllers on perturbed plants they were not tuned for')
     ax.legend()
     ax.grid(True, axis='y', alpha=0.3)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
 def bench_control(out_dir):
@@ -202,7 +206,7 @@ def fuzzy_figures(n_scalar=20000, n_batch=100_000, n_simpful=300):
     except ImportError:
         out.update(simpful_us=None, speedup_vs_simpful=None)
     else:
-        check = [(r, c) for r, c in pairs[:n_simpful]]
+        check = pairs[:n_simpful]
         worst = max(abs(a - b) for r, c in check[:50] for a, b in zip(sim(r, c), ev(r, c)))
         if worst > 1e-9:
             raise RuntimeError(f'simpful disagrees with the engine by {worst}: not the same system')

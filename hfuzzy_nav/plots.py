@@ -6,7 +6,7 @@ import numpy as np
 from .reference import wrap_array
 
 
-def _pyplot():
+def pyplot():
     import matplotlib
     matplotlib.use('Agg')
     import matplotlib.pyplot as plt
@@ -15,7 +15,7 @@ def _pyplot():
 
 def run_figures(run, out_dir, title=''):
     """PNG figures of a RunData; returns their paths."""
-    plt = _pyplot()
+    plt = pyplot()
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     ref, tr = run.reference, run.truth
@@ -39,7 +39,7 @@ def run_figures(run, out_dir, title=''):
     ax.set_title(f'{title}: trajectory'.strip(': '))
     ax.grid(True, alpha=0.3)
     ax.legend()
-    paths.append(_save(fig, out / 'trajectory.png'))
+    paths.append(save_figure(fig, out / 'trajectory.png'))
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     a1.plot(t, np.hypot(rx - tr[:, 1], ry - tr[:, 2]), label='position error (same instant)')
@@ -53,7 +53,7 @@ def run_figures(run, out_dir, title=''):
     a2.set_xlabel('time since the path started (s)')
     a2.legend()
     a2.grid(True, alpha=0.3)
-    paths.append(_save(fig, out / 'errors.png'))
+    paths.append(save_figure(fig, out / 'errors.png'))
 
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(8, 6), sharex=True)
     cmd = run.cmd[run.cmd[:, 0] >= 0.0] if run.cmd.size else run.cmd
@@ -73,7 +73,7 @@ def run_figures(run, out_dir, title=''):
     a2.set_xlabel('time since the path started (s)')
     a2.legend()
     a2.grid(True, alpha=0.3)
-    paths.append(_save(fig, out / 'velocities.png'))
+    paths.append(save_figure(fig, out / 'velocities.png'))
 
     fig, ax = plt.subplots(figsize=(8, 4))
     volts = run.volts[run.volts[:, 0] >= 0.0] if run.volts.size else run.volts
@@ -85,22 +85,22 @@ def run_figures(run, out_dir, title=''):
     ax.set_title(f'{title}: wheel voltages'.strip(': '))
     ax.legend()
     ax.grid(True, alpha=0.3)
-    paths.append(_save(fig, out / 'voltages.png'))
+    paths.append(save_figure(fig, out / 'voltages.png'))
     return paths
 
 
 def heatmap(path, x, y, z, xlabel, ylabel, zlabel, title):
-    plt = _pyplot()
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 5))
     mesh = ax.pcolormesh(x, y, z, shading='auto', cmap='coolwarm' if z.min() < 0 < z.max() else 'viridis')
     fig.colorbar(mesh, ax=ax, label=zlabel)
     ax.set_xlabel(xlabel)
     ax.set_ylabel(ylabel)
     ax.set_title(title)
-    return _save(fig, path)
+    return save_figure(fig, path)
 
 
-def _save(fig, path):
+def save_figure(fig, path):
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     import matplotlib.pyplot as plt

@@ -185,6 +185,7 @@ class SampledReference:
             w = np.gradient(self.theta, self.t)
         self.v = np.asarray(v, dtype=float)
         self.w = np.asarray(w, dtype=float)
+        self._points = {}   # spacing -> path_points(spacing): metrics and plots ask again
 
     @classmethod
     def from_reference(cls, reference, step_s=0.05, end_time_s=None):
@@ -209,6 +210,11 @@ class SampledReference:
     def path_points(self, spacing_m=0.01):
         """The path resampled by arc length: (x, y, theta, turn_sign) arrays,
         stationary stretches removed."""
+        if spacing_m not in self._points:
+            self._points[spacing_m] = self._resample(spacing_m)
+        return self._points[spacing_m]
+
+    def _resample(self, spacing_m):
         ds = np.hypot(np.diff(self.x), np.diff(self.y))
         keep = np.concatenate([[True], ds > 1e-9])
         x, y, th = self.x[keep], self.y[keep], self.theta[keep]

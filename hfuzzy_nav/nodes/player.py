@@ -57,7 +57,6 @@ class Player(Node):
                 raise HfuzzyError(f'{bag}: topic {topic} has a type this machine lacks: {msgtype}') from None
             self.pubs[topic] = self.create_publisher(cls, self.remaps.get(topic, topic), qos)
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS) if publish_clock else None
-        self.sent = {t: 0 for t in self.topics}
 
     def play_once(self, executor, delay_s=1.0):
         """Publish everything once; returns the number of messages sent."""
@@ -83,6 +82,5 @@ class Player(Node):
                     break
                 time.sleep(min(due - now, CLOCK_PERIOD_S))
             self.pubs[m.topic].publish(m.data)
-            self.sent[m.topic] += 1
             sent += 1
         return sent
