@@ -8,7 +8,7 @@ PACKAGE = 'hfuzzy_nav'
 setup(
     name=PACKAGE,
     version='0.1.0',
-    packages=[PACKAGE, f'{PACKAGE}.nodes', 'sim_plant'],
+    packages=[PACKAGE, f'{PACKAGE}.core', f'{PACKAGE}.ros', f'{PACKAGE}.tools', 'sim_plant'],
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml']),
@@ -27,12 +27,12 @@ setup(
     entry_points={
         'console_scripts': [
             'hfuzzy-nav = hfuzzy_nav.cli:main',
-            'odometry = hfuzzy_nav.nodes.odometry:main',
-            'fuzzy_steering = hfuzzy_nav.nodes.fuzzy_steering:main',
-            'velocity_controller = hfuzzy_nav.nodes.velocity_controller:main',
-            'path_publisher = hfuzzy_nav.nodes.path_publisher:main',
+            'odometry = hfuzzy_nav.ros.odometry:main',
+            'fuzzy_steering = hfuzzy_nav.ros.fuzzy_steering:main',
+            'velocity_controller = hfuzzy_nav.ros.velocity_controller:main',
+            'path_publisher = hfuzzy_nav.ros.path_publisher:main',
             'diff_drive_sim = sim_plant.diff_drive_sim:main',
-            'recorder = hfuzzy_nav.nodes.recorder:main',
+            'recorder = hfuzzy_nav.tools.recorder:main',
         ],
     },
 )

@@ -1,12 +1,14 @@
-# ROS 2 parameters of every hfuzzy_nav node (ros2 run ... --ros-args
-# --params-file config/hfuzzy_nav.params.yaml; `hfuzzy-nav launch` passes it).
-# The robot's numbers default to config/robot.yaml and the controller's to
-# config/controllers/<controller_preset>.yaml; set any of their keys here to
-# override them, e.g. `steering.lookahead_m: 0.3` or `wheel_radius_m: 0.1`.
+# ROS 2 parameters of the hfuzzy_nav nodes (ros2 run ... --ros-args
+# --params-file config/hfuzzy_nav.params.yaml; both launchers pass it first).
+# Each key is declared once in the schema (README: Parameters), which gives
+# its default, unit and range; a key no node declares stops the node with
+# the nearest valid name. The robot's numbers default to config/robot.yaml
+# and the controller's to the preset named by controller_preset; set any of
+# their keys here to override them, e.g. `steering.lookahead_m: 0.3`.
 # Node keys are written /**/name so that they also match namespaced nodes.
-/**:
-  ros__parameters:
-    controller_preset: paper          # paper, enhanced or a preset .yaml path
+# What a run decides (controller_preset, the scenario, its mode and initial
+# pose, real_time_factor, use_sim_time) comes from the launchers' arguments,
+# not from here: a node-specific key in this file would override them.
 
 /**/odometry:
   ros__parameters:
@@ -18,7 +20,6 @@
 
 /**/fuzzy_steering:
   ros__parameters:
-    mode: position                    # position: track reference_path; velocity: relay cmd_vel_in
     done_after_s: 2.0                 # a path is done this long after its last pose stamp
 
 /**/velocity_controller:
@@ -32,15 +33,12 @@
 /**/diff_drive_sim:
   ros__parameters:
     publish_period_s: 0.01            # encoders and ground truth at 100 Hz
-    real_time_factor: 1.0
     publish_clock: true
     frame_id: odom
     child_frame_id: base_link
 
 /**/path_publisher:
   ros__parameters:
-    scenario: s_curve
     start_delay_s: 1.0                # the path's first stamp is this far after publishing
     sample_period_s: 0.05             # spacing of the path's pose stamps
-    min_subscribers: 1                # wait for this many subscribers before publishing
     frame_id: odom

@@ -1,43 +1,45 @@
 """The simulated node graph for a full ROS 2 install (`ros2 launch hfuzzy_nav
-sim.launch.py scenario:=s_curve`). Machines without ros2 launch use
-`hfuzzy-nav launch`, which starts the same nodes (test_launch_file.py keeps
-the two in step)."""
-import os
+sim.launch.py scenario:=s_curve controller_preset:=enhanced`). Built from
+hfuzzy_nav.ros.graph.plan(), as `hfuzzy-nav launch` is: one launch argument
+per GraphArgs field, and each node gets the plan's parameters and remaps
+(test_launch_file.py checks both launchers give every node the same)."""
+from dataclasses import fields
 
-from ament_index_python.packages import get_package_share_directory
 from launch import LaunchDescription
-from launch.actions import DeclareLaunchArgument
+from launch.actions import DeclareLaunchArgument, OpaqueFunction
 from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
-PACKAGE = 'hfuzzy_nav'
-# (executable, uses sim time): the plant is the clock.
-NODES = (
-    ('diff_drive_sim', False),
-    ('odometry', True),
-    ('velocity_controller', True),
-    ('fuzzy_steering', True),
-    ('path_publisher', True),
-)
+from hfuzzy_nav.core.scenarios import load_scenario
+from hfuzzy_nav.ros import graph
+
+DESCRIPTIONS = {
+    'scenario': 'built-in scenario name or path to a scenario .yaml',
+    'controller_preset': 'paper, enhanced, kanayama, pure_pursuit or a preset .yaml',
+    'namespace': 'namespace of the robot (its /clock is remapped into it)',
+    'params_file': 'ROS parameter file (empty: the package\'s config/hfuzzy_nav.params.yaml)',
+    'real_time_factor': 'simulated seconds per wall second',
+    'record': 'a bag directory: record the run there',
+    'min_subscribers': 'reference_path subscribers to wait for before the path starts',
+    'stats_file': "write the plant's loop statistics (JSON) here",
+}
+
+
+def launch_setup(context):
+    values = {f.name: LaunchConfiguration(f.name).perform(context) for f in fields(graph.GraphArgs)}
+    args = graph.GraphArgs.from_strings(values)
+    nodes = []
+    for n in graph.plan(args, load_scenario(args.scenario)):
+        nodes.append(Node(package=graph.PACKAGE, executable=n.executable, name=n.name,
+                          namespace=n.namespace, output='screen',
+                          parameters=[*n.params_files, dict(n.parameters)],
+                          remappings=list(n.remaps)))
+    return nodes
 
 
 def generate_launch_description():
-    params = os.path.join(get_package_share_directory(PACKAGE), 'config', 'hfuzzy_nav.params.yaml')
-    namespace = LaunchConfiguration('namespace')
-    args = [
-        DeclareLaunchArgument('namespace', default_value='', description='namespace of the robot'),
-        DeclareLaunchArgument('scenario', default_value='s_curve', description='scenario to publish'),
-        DeclareLaunchArgument('controller_preset', default_value='paper',
-                              description='paper, enhanced or a preset .yaml'),
-        DeclareLaunchArgument('params_file', default_value=params, description='ROS parameter file'),
-    ]
-    nodes = [
-        Node(package=PACKAGE, executable=exe, name=exe, namespace=namespace, output='screen',
-             parameters=[LaunchConfiguration('params_file'),
-                         {'use_sim_time': sim_time,
-                          'controller_preset': LaunchConfiguration('controller_preset')},
-                         *([{'scenario': LaunchConfiguration('scenario')}]
-                           if exe == 'path_publisher' else [])])
-        for exe, sim_time in NODES
-    ]
-    return LaunchDescription(args + nodes)
+    defaults = graph.GraphArgs()
+    arguments = [DeclareLaunchArgument(f.name, default_value=str(getattr(defaults, f.name)),
+                                       description=DESCRIPTIONS[f.name])
+                 for f in fields(graph.GraphArgs)]
+    return LaunchDescription(arguments + [OpaqueFunction(function=launch_setup)])

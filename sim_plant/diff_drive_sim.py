@@ -12,58 +12,34 @@ import time
 
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
-from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
-from hfuzzy_nav.config import unflatten
-from hfuzzy_nav.errors import HfuzzyError
-from hfuzzy_nav.nodes.common import (CLOCK_QOS, CONTROL_QOS, StartupError, declare,
-                                     finite, run, warn_dropped)
-from hfuzzy_nav.params import ParamSpec, specs_from_tree
-from hfuzzy_nav.ros_conversions import odometry_msg, s_to_stamp, stamp_to_s
-from .dynamics import DiffDrivePlant, PlantState
-from .encoders import Encoders
-from .params import load_robot_dict, robot_from_dict
+from hfuzzy_nav.core.dead_reckoning import WheelRates
+from hfuzzy_nav.core.errors import HfuzzyError
+from hfuzzy_nav.ros.common import HfuzzyNode, StartupError, finite, run, warn_dropped
+from hfuzzy_nav.ros.conversions import odometry_msg, s_to_stamp, stamp_to_s
+from hfuzzy_nav.ros.graph import node
+from hfuzzy_nav.ros.parameters import declare, declare_robot, refuse_unknown_overrides
+from hfuzzy_nav.ros.qos import CLOCK_QOS, CONTROL_QOS
+from sim_plant.dynamics import DiffDrivePlant, PlantState
+from sim_plant.encoders import Encoders
+from sim_plant.robot import robot_from_flat
 
-SPECS = [
-    ParamSpec('publish_period_s', 0.01, 'encoder and ground-truth period, simulated s',
-              low=1e-3, high=1.0, read_only=True),
-    ParamSpec('real_time_factor', 1.0, 'simulated seconds per wall second (with publish_clock)',
-              low=0.05, high=100.0, read_only=True),
-    ParamSpec('publish_clock', True, 'publish /clock: the graph runs on simulated time',
-              read_only=True),
-    ParamSpec('frame_id', 'odom', 'frame of the ground-truth pose', read_only=True),
-    ParamSpec('child_frame_id', 'base_link', 'robot body frame', read_only=True),
-    ParamSpec('left_joint', 'left_wheel_joint', 'JointState name of the left wheel', read_only=True),
-    ParamSpec('right_joint', 'right_wheel_joint', 'JointState name of the right wheel',
-              read_only=True),
-    ParamSpec('initial_x_m', 0.0, 'start pose x, m', read_only=True),
-    ParamSpec('initial_y_m', 0.0, 'start pose y, m', read_only=True),
-    ParamSpec('initial_theta_rad', 0.0, 'start heading, rad', read_only=True),
-    ParamSpec('stats_file', '', 'write loop timing statistics (JSON) here at shutdown',
-              read_only=True),
-]
+ENTRY = node('diff_drive_sim')
 
 
-def _describe(path):
-    return f'robot/plant key {path} (see config/robot.yaml)'
-
-
-class DiffDriveSimNode(Node):
-    node_name = 'diff_drive_sim'
+class DiffDriveSimNode(HfuzzyNode):
+    node_name = ENTRY.name
 
     def __init__(self):
-        super().__init__(self.node_name)
-        self.p = declare(self, SPECS)
+        super().__init__()
+        self.p = declare(self, ENTRY.schema)
+        values, _ = declare_robot(self, ENTRY.robot_keys)
+        refuse_unknown_overrides(self)
         try:
-            robot_data, _ = load_robot_dict()
-        except HfuzzyError as exc:
-            raise StartupError(str(exc)) from None
-        values = declare(self, specs_from_tree(robot_data, '', _describe, read_only=True))
-        try:
-            self.robot = robot_from_dict(unflatten(values), 'parameters')
+            self.robot = robot_from_flat(values, 'parameters')
         except HfuzzyError as exc:
             raise StartupError(str(exc)) from None
         period = self.p['publish_period_s']
@@ -76,9 +52,10 @@ class DiffDriveSimNode(Node):
         self.plant = DiffDrivePlant(self.robot, PlantState(
             x_m=self.p['initial_x_m'], y_m=self.p['initial_y_m'], theta_rad=self.p['initial_theta_rad']))
         self.encoders = Encoders(self.robot)
+        self.rates = WheelRates()
         self.volts = (0.0, 0.0)
         self.sim_time_s = 0.0
-        self.last_reading = None         # (t, left, right) of the previous encoder reading
+        self.last_stamp_s = None
         self.published_wall = None       # when the latest joint_states left, steady clock
         self.replied = True
         self.latencies_s = []
@@ -126,11 +103,9 @@ class DiffDriveSimNode(Node):
         st = self.plant.state
         left, right = self.encoders.read(st.left_wheel_rad, st.right_wheel_rad)
         t = stamp_to_s(stamp)
-        prev, self.last_reading = self.last_reading, (t, left, right)
-        if prev is not None and t > prev[0]:
-            vel = [(left - prev[1]) / (t - prev[0]), (right - prev[2]) / (t - prev[0])]
-        else:
-            vel = [0.0, 0.0]
+        dt = 0.0 if self.last_stamp_s is None else t - self.last_stamp_s
+        self.last_stamp_s = t
+        vel = list(self.rates.update(left, right, dt) or (0.0, 0.0))
         js = JointState()
         js.header.stamp = stamp
         js.name = [self.p['left_joint'], self.p['right_joint']]

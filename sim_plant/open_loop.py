@@ -5,9 +5,9 @@ import math
 
 import numpy as np
 
-from hfuzzy_nav.errors import ConfigError
-from hfuzzy_nav.reference import PiecewiseLinear
-from .dynamics import DiffDrivePlant
+from hfuzzy_nav.core.errors import ConfigError
+from hfuzzy_nav.core.reference import PiecewiseLinear
+from sim_plant.dynamics import DiffDrivePlant
 
 TRAJECTORY_COLUMNS = ('t_s', 'x_m', 'y_m', 'theta_rad', 'v_mps', 'w_radps', 'left_wheel_radps',
                       'right_wheel_radps', 'left_A', 'right_A')
@@ -78,7 +78,7 @@ def run_voltage_steps(robot, steps, initial_pose=(0.0, 0.0, 0.0), end_time_s=Non
     voltages held from each (t_s, left_V, right_V) to the next (what a motor
     driver does with a command stream). Returns rows of TRAJECTORY_COLUMNS,
     one per plant step, times as in `steps`."""
-    from .dynamics import PlantState
+    from sim_plant.dynamics import PlantState
     if len(steps) == 0:
         raise ValueError('no voltages to replay')
     x, y, th = initial_pose

@@ -95,13 +95,13 @@ class TestNode:
         self.received = {}
 
     def subscribe(self, kind, topic, qos=None):
-        from hfuzzy_nav.nodes.common import CONTROL_QOS
+        from hfuzzy_nav.ros.qos import CONTROL_QOS
         self.received[topic] = []
         self.node.create_subscription(kind, topic, self.received[topic].append, qos or CONTROL_QOS)
         return self.received[topic]
 
     def publisher(self, kind, topic, qos=None):
-        from hfuzzy_nav.nodes.common import CONTROL_QOS
+        from hfuzzy_nav.ros.qos import CONTROL_QOS
         return self.node.create_publisher(kind, topic, qos or CONTROL_QOS)
 
     def spin_for(self, seconds):

@@ -5,16 +5,16 @@ from ros_harness import NodeProc
 
 
 @pytest.mark.parametrize('module, params, key', [
-    ('hfuzzy_nav.nodes.odometry', '/**/odometry:\n  ros__parameters:\n    wheel_radius_m: -0.1\n',
+    ('hfuzzy_nav.ros.odometry', '/**/odometry:\n  ros__parameters:\n    wheel_radius_m: -0.1\n',
      'wheel_radius_m'),
-    ('hfuzzy_nav.nodes.odometry', '/**:\n  ros__parameters:\n    integration: midpoint\n',
-     'integration'),
-    ('hfuzzy_nav.nodes.velocity_controller',
+    ('hfuzzy_nav.ros.odometry', '/**:\n  ros__parameters:\n    odometry.integration: midpoint\n',
+     'odometry.integration: must be one of euler, exact_arc'),
+    ('hfuzzy_nav.ros.velocity_controller',
      '/**:\n  ros__parameters:\n    cmd_vel_timeout_s: "soon"\n', 'cmd_vel_timeout_s'),
-    ('hfuzzy_nav.nodes.fuzzy_steering',
+    ('hfuzzy_nav.ros.fuzzy_steering',
      '/**:\n  ros__parameters:\n    steering.inputs.d_e.terms.PS: [0.5, 0.2, 0.4]\n',
      'steering.inputs.d_e.terms.PS'),
-    ('hfuzzy_nav.nodes.fuzzy_steering',
+    ('hfuzzy_nav.ros.fuzzy_steering',
      '/**:\n  ros__parameters:\n    controller_preset: fastest\n', 'controller_preset'),
     ('sim_plant.diff_drive_sim',
      '/**:\n  ros__parameters:\n    left_motor.armature_resistance_ohm: 0.0\n',
@@ -31,3 +31,32 @@ def test_bad_parameter_file_refuses_to_start(tmp_path, module, params, key):
     out = proc.output()
     assert code == 2, out
     assert key in out and 'Traceback' not in out, out
+
+
+@pytest.mark.parametrize('module', ['hfuzzy_nav.ros.velocity_controller', 'hfuzzy_nav.ros.odometry',
+                                    'sim_plant.diff_drive_sim'])
+def test_a_misspelt_key_is_refused_naming_the_nearest_valid_one(tmp_path, module):
+    """ROS ignores a key no node declares; a typo would run the robot on a default."""
+    path = tmp_path / 'typo.params.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    cmd_vel_timout_s: 1.0\n')
+    proc = NodeProc(module, params_files=[path], log_dir=tmp_path)
+    try:
+        code = proc.wait(30)
+    finally:
+        proc.stop()
+    out = proc.output()
+    assert code == 2, out
+    assert 'cmd_vel_timout_s: no node declares it; did you mean cmd_vel_timeout_s?' in out, out
+    assert 'Traceback' not in out and len(out.strip().splitlines()) == 1, out
+
+
+def test_a_key_meant_for_another_node_is_accepted(tmp_path, probe):
+    """`/**:` sections reach every node: a key some other node declares is not an error."""
+    path = tmp_path / 'shared.params.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    cmd_vel_timeout_s: 1.0\n    mode: position\n')
+    proc = NodeProc('hfuzzy_nav.ros.odometry', params_files=[path], log_dir=tmp_path)
+    try:
+        probe.spin_until(lambda: probe.node.count_publishers('/odom') > 0, 30.0, 'odometry')
+        assert proc.proc.poll() is None, proc.output()
+    finally:
+        proc.stop()

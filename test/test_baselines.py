@@ -8,13 +8,13 @@ import sys
 
 import pytest
 
-from hfuzzy_nav.baselines import KanayamaSteering, PIWheelController, PurePursuitSteering
-from hfuzzy_nav.controller import load_preset
-from hfuzzy_nav.reference import PathReference, SampledReference, SegmentPath, TrapezoidSpeed, line
-from hfuzzy_nav.scenario import load_scenario
-from hfuzzy_nav.simulate import run_closed_loop
+from hfuzzy_nav.core.baselines import KanayamaSteering, PIWheelController, PurePursuitSteering
+from hfuzzy_nav.core.presets import load_preset
+from hfuzzy_nav.core.reference import PathReference, SampledReference, SegmentPath, TrapezoidSpeed, line
+from hfuzzy_nav.core.scenarios import load_scenario
+from hfuzzy_nav.tools.simulate import run_closed_loop
 from ros_harness import ROOT
-from sim_plant.params import load_robot
+from sim_plant.robot import load_robot
 
 
 @pytest.mark.parametrize('controller', ['kanayama', 'pure_pursuit'])

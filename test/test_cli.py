@@ -76,7 +76,8 @@ def test_malformed_files_give_one_line_errors(tmp_path):
         (['sim', bad(tmp_path, 'b.yaml', 'mode: velocity\nv_mps: [[0, 0], [1, .nan]]\n'
                      'w_radps: [[0, 0], [1, 0]]\n')], 'finite'),
         (['sim', 's_curve', '--controller', bad(tmp_path, 'c.yaml', 'extends: paper.yaml\n'
-                                                 'steering: {inference: max}\n')], 'unknown method'),
+                                                 'steering: {inference: max}\n')],
+         'steering.inference: must be one of min, product'),
         (['plant', bad(tmp_path, 'v.csv', 't_s,left_V,right_V\n0,0,0\n1,nan,2\n')], 'NaN'),
         (['plant', bad(tmp_path, 'w.csv', 'time,l,r\n0,0,0\n')], 'header'),
     ]

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import pytest
 
-from hfuzzy_nav.launcher import NODES
+from hfuzzy_nav.ros.graph import NODES
 from ros_harness import ROOT
 
 COLCON = Path(sys.executable).parent / 'colcon'
@@ -40,9 +40,9 @@ def workspace(tmp_path_factory):
 
 def test_every_node_executable_is_installed_where_ros2_run_looks(workspace):
     lib = workspace / 'install' / 'hfuzzy_nav' / 'lib' / 'hfuzzy_nav'
-    for name, _ in NODES:
-        exe = lib / name
-        assert exe.is_file() and os.access(exe, os.X_OK), name
+    for entry in NODES:
+        exe = lib / entry.executable
+        assert exe.is_file() and os.access(exe, os.X_OK), entry.name
     share = workspace / 'install' / 'hfuzzy_nav' / 'share' / 'hfuzzy_nav'
     assert (share / 'package.xml').is_file() and (share / 'launch' / 'sim.launch.py').is_file()
     assert (share / 'config' / 'rules' / 'paper_rules.yaml').is_file()
@@ -57,7 +57,7 @@ def test_every_installed_node_starts_and_stops_cleanly(workspace):
                AMENT_PREFIX_PATH=f'{install}:{Path(sys.executable).parent.parent}')
     procs = {}
     try:
-        for name, _ in NODES:
+        for name in (entry.executable for entry in NODES):
             procs[name] = subprocess.Popen([str(install / 'lib' / 'hfuzzy_nav' / name),
                                             '--ros-args', '-r', '__ns:=/colcon_test'],
                                            env=env, cwd=workspace, stdout=subprocess.PIPE,

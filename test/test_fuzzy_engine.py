@@ -4,10 +4,10 @@ import math
 import numpy as np
 import pytest
 
-from hfuzzy_nav.controller import load_preset
-from hfuzzy_nav.errors import ConfigError
-from hfuzzy_nav.fuzzy import FuzzySystem, RuleTable, TermSet
-from hfuzzy_nav.rules import parse_table
+from hfuzzy_nav.core.presets import load_preset
+from hfuzzy_nav.core.errors import ConfigError
+from hfuzzy_nav.core.fuzzy import FuzzySystem, RuleTable, TermSet
+from hfuzzy_nav.core.rule_tables import parse_table
 
 TERMS = {'N': [-1.0, -1.0, 0.0], 'Z': [-1.0, 0.0, 1.0], 'P': [0.0, 1.0, 1.0]}
 
@@ -103,8 +103,8 @@ def test_missing_and_extra_cells_are_rejected():
 
 
 def test_unknown_consequent_term_is_rejected():
-    from hfuzzy_nav.config import Section
-    from hfuzzy_nav.rules import build_system
+    from hfuzzy_nav.core.config import Section
+    from hfuzzy_nav.core.rule_tables import build_system
     table = parse_table(dict(TABLE, table=dict(TABLE['table'], P=['PN', 'PZ', 'XX'])), 'r.yaml', 't')
     inputs = Section({'a': {'universe': [-1, 1], 'terms': TERMS},
                       'b': {'universe': [-1, 1], 'terms': TERMS}}, 'p.yaml', 'inputs.')
@@ -115,8 +115,8 @@ def test_unknown_consequent_term_is_rejected():
 
 
 def test_unknown_row_term_is_rejected():
-    from hfuzzy_nav.config import Section
-    from hfuzzy_nav.rules import build_system
+    from hfuzzy_nav.core.config import Section
+    from hfuzzy_nav.core.rule_tables import build_system
     rows = dict(TABLE['table'])
     rows['Q'] = rows.pop('P')
     table = parse_table(dict(TABLE, table=rows), 'r.yaml', 't')

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from fuzzy_oracle import oracle_engine, oracle_evaluate
-from hfuzzy_nav.controller import load_preset
+from hfuzzy_nav.core.presets import load_preset
 
 
 @pytest.mark.parametrize('inference', ['min', 'product'])

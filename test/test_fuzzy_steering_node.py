@@ -8,12 +8,12 @@ import pytest
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry, Path
 
-from hfuzzy_nav.nodes.common import LATCHED_QOS
-from hfuzzy_nav.reference import PathReference, SampledReference, SegmentPath, TrapezoidSpeed, line
-from hfuzzy_nav.ros_conversions import odometry_msg, reference_to_path
+from hfuzzy_nav.ros.qos import LATCHED_QOS
+from hfuzzy_nav.core.reference import PathReference, SampledReference, SegmentPath, TrapezoidSpeed, line
+from hfuzzy_nav.ros.conversions import odometry_msg, reference_to_path
 from ros_harness import NodeProc
 
-MODULE = 'hfuzzy_nav.nodes.fuzzy_steering'
+MODULE = 'hfuzzy_nav.ros.fuzzy_steering'
 
 
 def straight_path(start_s, length=20.0):

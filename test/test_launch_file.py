@@ -1,16 +1,126 @@
-"""launch/sim.launch.py describes the same graph as `hfuzzy-nav launch`."""
+"""launch/sim.launch.py and `hfuzzy-nav launch` give every node the same
+parameters and remaps: the launch file is loaded with small stand-ins for
+`launch` and `launch_ros` (they do not install here) and compared with the
+launcher's command lines for every built-in scenario and preset."""
 import ast
+import importlib.util
+import sys
+import types
+from pathlib import Path
 
-from hfuzzy_nav.launcher import NODES
+import pytest
+import yaml
+
+from hfuzzy_nav.core.presets import BUILTIN_PRESETS
+from hfuzzy_nav.core.scenarios import builtin_scenarios, load_scenario
+from hfuzzy_nav.ros import graph
+from hfuzzy_nav.tools.launcher import Launch, command_line, write_run_params
 from ros_harness import ROOT
 
 
-def launch_file_nodes():
-    tree = ast.parse((ROOT / 'launch' / 'sim.launch.py').read_text())
-    for node in ast.walk(tree):
-        if isinstance(node, ast.Assign) and getattr(node.targets[0], 'id', None) == 'NODES':
-            return ast.literal_eval(node.value)
-    raise AssertionError('no NODES in launch/sim.launch.py')
+class Recorded:
+    """A stand-in action or substitution: keeps what it was made with."""
+
+    def __init__(self, *args, **kwargs):
+        self.args, self.kwargs = args, kwargs
+
+
+class LaunchConfiguration(Recorded):
+    def perform(self, context):
+        return context.launch_configurations[self.args[0]]
+
+
+def stand_ins():
+    mods = {name: types.ModuleType(name) for name in
+            ('launch', 'launch.actions', 'launch.substitutions', 'launch_ros', 'launch_ros.actions')}
+    mods['launch'].LaunchDescription = Recorded
+    mods['launch.actions'].DeclareLaunchArgument = Recorded
+    mods['launch.actions'].OpaqueFunction = Recorded
+    mods['launch.substitutions'].LaunchConfiguration = LaunchConfiguration
+    mods['launch_ros.actions'].Node = Recorded
+    return mods
+
+
+@pytest.fixture
+def launch_file(monkeypatch):
+    for name, module in stand_ins().items():
+        monkeypatch.setitem(sys.modules, name, module)
+    spec = importlib.util.spec_from_file_location('sim_launch', ROOT / 'launch' / 'sim.launch.py')
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    description = module.generate_launch_description()
+    declared = {a.args[0]: a.kwargs['default_value'] for a in description.args[0]
+                if a.args and isinstance(a.args[0], str)}
+    opaque = next(a for a in description.args[0] if 'function' in a.kwargs)
+
+    def nodes(**values):
+        context = types.SimpleNamespace(launch_configurations=dict(declared, **values))
+        return {n.kwargs['name']: n.kwargs for n in opaque.kwargs['function'](context)}
+    nodes.declared = declared
+    return nodes
+
+
+def launcher_nodes(scenario, controller, tmp_path, **kw):
+    """{name: (namespace, params files, parameters, remaps)} from the launcher's command lines."""
+    launch = Launch(scenario, controller=controller, log_dir=tmp_path, progress=lambda m: None, **kw)
+    args = launch.graph_args(tmp_path / 'stats.json')
+    launched = graph.plan(args, launch.scenario)
+    run_params = write_run_params(tmp_path / 'run.params.yaml', launched)
+    sections = yaml.safe_load(run_params.read_text())
+    out = {}
+    for n in launched:
+        cmd = command_line(n, run_params)
+        assert cmd[1:3] == ['-m', n.module]
+        files = [cmd[i + 1] for i, a in enumerate(cmd) if a == '--params-file']
+        assert files[-1] == str(run_params)
+        remaps = [tuple(cmd[i + 1].split(':=')) for i, a in enumerate(cmd) if a == '-r']
+        ns = dict(remaps).pop('__ns', '')
+        out[n.name] = (ns, files[:-1], sections[f'/**/{n.name}']['ros__parameters'],
+                       [r for r in remaps if r[0] != '__ns'])
+    return out, args
+
+
+def as_strings(args):
+    return {k: str(v) for k, v in vars(args).items()}
+
+
+@pytest.mark.parametrize('scenario', builtin_scenarios())
+@pytest.mark.parametrize('controller', BUILTIN_PRESETS)
+def test_every_node_gets_the_launchers_parameters_and_remaps(launch_file, tmp_path, scenario,
+                                                               controller):
+    ours, args = launcher_nodes(scenario, controller, tmp_path)
+    theirs = launch_file(**as_strings(args))
+    assert set(theirs) == set(ours)
+    for name, (ns, files, params, remaps) in ours.items():
+        node = theirs[name]
+        assert node['executable'] == graph.node(name).executable
+        assert node['namespace'] == ns
+        assert node['parameters'] == [*files, params], name
+        assert node['remappings'] == remaps, name
+
+
+def test_namespace_and_recording_reach_both_launchers_alike(launch_file, tmp_path):
+    ours, args = launcher_nodes('circle', 'enhanced', tmp_path, namespace='robot1',
+                                record_dir=tmp_path / 'bag')
+    theirs = launch_file(**as_strings(args))
+    assert 'recorder' in ours and set(theirs) == set(ours)
+    for name, (ns, files, params, remaps) in ours.items():
+        assert ns == '/robot1' and remaps == [('/clock', '/robot1/clock')]
+        assert theirs[name]['parameters'] == [*files, params]
+        assert theirs[name]['remappings'] == remaps
+
+
+def test_the_launch_files_own_defaults_follow_the_scenario_and_the_preset(launch_file):
+    nodes = launch_file(scenario='velocity_profile', controller_preset='enhanced')
+    assert nodes['fuzzy_steering']['parameters'][-1]['mode'] == 'velocity'
+    # odometry reads odometry.integration from the preset it is given (exact_arc in enhanced)
+    for name in ('odometry', 'velocity_controller', 'fuzzy_steering'):
+        assert nodes[name]['parameters'][-1]['controller_preset'] == 'enhanced'
+    assert nodes['diff_drive_sim']['parameters'][-1]['use_sim_time'] is False
+    source = Path(load_scenario('velocity_profile').source).resolve()
+    assert nodes['path_publisher']['parameters'][-1]['scenario'] == str(source)
+    assert 'recorder' not in nodes
+    assert set(launch_file.declared) == {f for f in vars(graph.GraphArgs())}
 
 
 def console_scripts():
@@ -24,15 +134,11 @@ def console_scripts():
     raise AssertionError('no console_scripts in setup.py')
 
 
-def test_launch_file_starts_the_launchers_nodes_in_the_same_order():
-    assert [name for name, _ in launch_file_nodes()] == [name for name, _ in NODES]
+def test_every_node_is_a_console_script_of_its_module():
+    scripts = console_scripts()
+    for entry in graph.NODES:
+        assert scripts[entry.executable] == f'{entry.module}:main'
 
 
 def test_only_the_plant_runs_on_wall_time():
-    assert [name for name, sim in launch_file_nodes() if not sim] == ['diff_drive_sim']
-
-
-def test_every_node_is_a_console_script_of_its_module():
-    scripts = console_scripts()
-    for name, module in NODES:
-        assert scripts[name] == f'{module}:main'
+    assert [n.name for n in graph.NODES if not n.sim_time] == ['diff_drive_sim']

@@ -4,8 +4,8 @@ import math
 import numpy as np
 import pytest
 
-from hfuzzy_nav.metrics import METRIC_KEYS, tracking_metrics
-from hfuzzy_nav.reference import (PathReference, SampledReference, SegmentPath, TrapezoidSpeed,
+from hfuzzy_nav.core.metrics import METRIC_KEYS, tracking_metrics
+from hfuzzy_nav.core.reference import (PathReference, SampledReference, SegmentPath, TrapezoidSpeed,
                                   arc, line)
 
 

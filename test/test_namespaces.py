@@ -11,7 +11,7 @@ from ros_harness import NodeProc
 def robot(ns):
     remap = ['-r', f'__ns:=/{ns}', '-r', f'/clock:=/{ns}/clock']
     return [NodeProc('sim_plant.diff_drive_sim', *remap),
-            NodeProc('hfuzzy_nav.nodes.velocity_controller', *remap, '-p', 'use_sim_time:=true')]
+            NodeProc('hfuzzy_nav.ros.velocity_controller', *remap, '-p', 'use_sim_time:=true')]
 
 
 def test_two_namespaced_robots_do_not_hear_each_other(probe, procs):

@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from hfuzzy_nav.odometry import DeadReckoning, body_velocity, wrap_angle
+from hfuzzy_nav.core.dead_reckoning import DeadReckoning, body_velocity, wrap_angle
 
 R, B = 0.125, 0.265
 

@@ -6,7 +6,7 @@ from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
-from hfuzzy_nav.ros_conversions import quaternion_to_yaw, s_to_stamp, yaw_to_quaternion
+from hfuzzy_nav.ros.conversions import quaternion_to_yaw, s_to_stamp, yaw_to_quaternion
 from ros_harness import NodeProc
 
 
@@ -20,7 +20,7 @@ def joints(t, left, right):
 
 @pytest.fixture
 def odometry(probe, procs):
-    procs.append(NodeProc('hfuzzy_nav.nodes.odometry', '-p', 'integration:=exact_arc',
+    procs.append(NodeProc('hfuzzy_nav.ros.odometry', '-p', 'odometry.integration:=exact_arc',
                           '-p', 'frame_id:=odom', '-p', 'child_frame_id:=base_link'))
     out = probe.subscribe(Odometry, 'odom')
     pub = probe.publisher(JointState, 'joint_states')

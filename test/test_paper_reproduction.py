@@ -2,10 +2,10 @@
 by `enhanced`, on the same plant (issue targets)."""
 import pytest
 
-from hfuzzy_nav.controller import load_preset
-from hfuzzy_nav.scenario import load_scenario
-from hfuzzy_nav.simulate import run_closed_loop
-from sim_plant.params import load_robot
+from hfuzzy_nav.core.presets import load_preset
+from hfuzzy_nav.core.scenarios import load_scenario
+from hfuzzy_nav.tools.simulate import run_closed_loop
+from sim_plant.robot import load_robot
 
 _cache = {}
 

@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
 from sim_plant.dynamics import DiffDrivePlant
-from sim_plant.params import load_robot
+from sim_plant.robot import load_robot
 
 
 def varying_volts(t):

@@ -4,7 +4,7 @@ import time
 from geometry_msgs.msg import Twist
 from rosgraph_msgs.msg import Clock
 
-from hfuzzy_nav.nodes.common import CLOCK_QOS
+from hfuzzy_nav.ros.qos import CLOCK_QOS
 from ros_harness import start_cli, wait_cli
 from test_bag_format import write_bag
 

@@ -12,7 +12,7 @@ from mcap_ros2.decoder import DecoderFactory
 from nav_msgs.msg import Odometry
 from rosbags.rosbag2 import Reader
 
-from hfuzzy_nav.bag import BagReader, decode
+from hfuzzy_nav.tools.bag import BagReader, decode
 from ros_harness import ROOT, NodeProc, start_cli, wait_cli
 
 COMPARED = ('max_position_error_m', 'rms_position_error_m', 'max_cross_track_error_m',
@@ -79,7 +79,7 @@ def test_analyze_matches_the_launcher_within_ten_percent_and_plots(recorded):
 
 def test_replayed_joint_states_reproduce_the_recorded_odometry(recorded, probe, procs):
     bag, _, tmp = recorded
-    procs.append(NodeProc('hfuzzy_nav.nodes.odometry', '-r', '__ns:=/replay', log_dir=tmp))
+    procs.append(NodeProc('hfuzzy_nav.ros.odometry', '-r', '__ns:=/replay', log_dir=tmp))
     replayed = probe.subscribe(Odometry, '/replay/odom')
     play = start_cli('play', bag, '--rate', '2', '--topics', '/joint_states',
                      '--remap', '/joint_states:=/replay/joint_states', '--delay', '2.0')

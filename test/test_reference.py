@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from hfuzzy_nav.reference import (PathReference, SampledReference, SegmentPath, TrapezoidSpeed,
+from hfuzzy_nav.core.reference import (PathReference, SampledReference, SegmentPath, TrapezoidSpeed,
                                   VelocityProfileReference, arc, line)
 
 

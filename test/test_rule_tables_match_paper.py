@@ -1,6 +1,6 @@
 """config/rules/paper_rules.yaml holds Tables 1 and 2 of the paper, cell by cell."""
-from hfuzzy_nav.config import config_dir, load_yaml
-from hfuzzy_nav.rules import load_tables
+from hfuzzy_nav.core.config import config_dir, load_yaml
+from hfuzzy_nav.core.rule_tables import load_tables
 
 # Transcribed independently from the paper (digest section 6), rows top to bottom.
 TABLE_1 = {  # theta_v \ r_v: ZE PS PB

@@ -1,8 +1,8 @@
 """Scenario files: built-ins load, bad ones are refused naming the key."""
 import pytest
 
-from hfuzzy_nav.errors import ConfigError
-from hfuzzy_nav.scenario import builtin_scenarios, load_scenario, scenario_from_dict
+from hfuzzy_nav.core.errors import ConfigError
+from hfuzzy_nav.core.scenarios import builtin_scenarios, load_scenario, scenario_from_dict
 
 BUILTINS = {'velocity_profile', 'left_turn', 's_curve', 'circle', 'figure_eight', 'square'}
 

@@ -3,8 +3,8 @@ import math
 
 import pytest
 
-from hfuzzy_nav.controller import load_preset
-from hfuzzy_nav.steering import posture_error
+from hfuzzy_nav.core.presets import load_preset
+from hfuzzy_nav.core.steering import posture_error
 
 
 def test_posture_error_is_the_reference_seen_from_the_robot():

@@ -5,7 +5,7 @@ import sys
 
 import pytest
 
-from hfuzzy_nav.controller import load_preset
+from hfuzzy_nav.core.presets import load_preset
 from ros_harness import ROOT
 
 

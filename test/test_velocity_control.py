@@ -3,7 +3,7 @@ import math
 
 import pytest
 
-from hfuzzy_nav.controller import load_preset
+from hfuzzy_nav.core.presets import load_preset
 
 
 def loop(name='paper', which='linear'):

@@ -12,7 +12,7 @@ from std_msgs.msg import Float64MultiArray
 
 from ros_harness import NodeProc
 
-MODULE = 'hfuzzy_nav.nodes.velocity_controller'
+MODULE = 'hfuzzy_nav.ros.velocity_controller'
 
 
 class Encoders:

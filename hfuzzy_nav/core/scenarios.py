@@ -1,0 +1,123 @@
+"""Scenario files: a reference (segments and a speed, or velocity
+profiles), an initial pose offset, a duration and plant overrides."""
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from hfuzzy_nav.core.config import Section, config_dir, finite_number, load_yaml, set_dotted
+from hfuzzy_nav.core.errors import ConfigError
+from hfuzzy_nav.core.reference import (PathReference, SegmentPath, TrapezoidSpeed, VelocityProfileReference,
+                        arc, line)
+
+SCENARIO_KEYS = {'name', 'description', 'mode', 'path', 'speed_mps', 'accel_mps2', 'v_mps',
+                 'w_radps', 'initial_pose', 'duration_s', 'plant'}
+
+
+@dataclass
+class Scenario:
+    name: str
+    description: str
+    reference: object            # PathReference or VelocityProfileReference
+    duration_s: float
+    initial_pose: tuple = (0.0, 0.0, 0.0)   # x_m, y_m, theta_rad in the world (odom) frame
+    plant_overrides: dict = field(default_factory=dict)
+    source: str = ''
+
+    @property
+    def mode(self):
+        return self.reference.mode
+
+
+def builtin_scenarios():
+    return sorted(p.stem for p in (config_dir() / 'scenarios').glob('*.yaml'))
+
+
+def scenario_path(name_or_path):
+    path = Path(name_or_path)
+    if path.suffix in ('.yaml', '.yml') or path.exists():
+        return path
+    if name_or_path in builtin_scenarios():
+        return config_dir() / 'scenarios' / f'{name_or_path}.yaml'
+    raise ConfigError('scenario', name_or_path,
+                      f'no such built-in scenario or file; built-in: {", ".join(builtin_scenarios())}')
+
+
+def load_scenario(name_or_path, overrides=()):
+    path = scenario_path(name_or_path)
+    data = load_yaml(path)
+    for parts, value in overrides:
+        set_dotted(data, parts, value, source='--set scenario')
+    return scenario_from_dict(data, str(path))
+
+
+def _profile(sec, key):
+    raw = sec.raw(key)
+    if not isinstance(raw, list) or len(raw) < 2:
+        raise ConfigError(sec.source, sec.key(key), 'must be a list of at least two [t_s, value] points')
+    points = []
+    for k, item in enumerate(raw):
+        ikey = f'{sec.key(key)}[{k}]'
+        if not isinstance(item, list) or len(item) != 2:
+            raise ConfigError(sec.source, ikey, f'must be [t_s, value], got {item!r}')
+        t, value = (finite_number(sec.source, ikey, v) for v in item)
+        if points and t <= points[-1][0]:
+            raise ConfigError(sec.source, ikey, f'times must increase strictly ({t} after {points[-1][0]})')
+        points.append((t, value))
+    if points[0][0] != 0.0:
+        raise ConfigError(sec.source, f'{sec.key(key)}[0]', 'the profile must start at t_s = 0')
+    return points
+
+
+def _segments(sec):
+    raw = sec.raw('path')
+    if not isinstance(raw, list) or not raw:
+        raise ConfigError(sec.source, 'path', 'must be a non-empty list of segments')
+    segments = []
+    for k, item in enumerate(raw):
+        key = f'path[{k}]'
+        if not isinstance(item, dict) or len(item) != 1:
+            raise ConfigError(sec.source, key, 'must be one of {line: {...}} or {arc: {...}}')
+        (kind, body), = item.items()
+        body_sec = Section(body or {}, sec.source, f'{key}.{kind}.')
+        if kind == 'line':
+            body_sec.check_known({'length_m'})
+            segments.append(line(body_sec.positive('length_m')))
+        elif kind == 'arc':
+            body_sec.check_known({'radius_m', 'angle_rad'})
+            radius = body_sec.positive('radius_m')
+            angle = body_sec.number('angle_rad')
+            if angle == 0.0:
+                raise ConfigError(sec.source, f'{key}.arc.angle_rad', 'must not be 0')
+            segments.append(arc(radius, angle))
+        else:
+            raise ConfigError(sec.source, key, f'unknown segment {kind!r}; use line or arc')
+    return segments
+
+
+def scenario_from_dict(data, source):
+    sec = Section(data, source)
+    sec.check_known(SCENARIO_KEYS)
+    name = str(sec.raw('name', Path(source).stem))
+    mode = sec.choice('mode', ('position', 'velocity'), 'position')
+    if mode == 'position':
+        for bad in ('v_mps', 'w_radps'):
+            if bad in data:
+                raise ConfigError(source, bad, 'belongs to velocity mode (mode: velocity)')
+        path = SegmentPath(_segments(sec))
+        speed = TrapezoidSpeed(path.length_m, sec.positive('speed_mps'),
+                               sec.positive('accel_mps2', 0.5))
+        reference = PathReference(path, speed)
+    else:
+        for bad in ('path', 'speed_mps'):
+            if bad in data:
+                raise ConfigError(source, bad, 'belongs to position mode (mode: position)')
+        reference = VelocityProfileReference(_profile(sec, 'v_mps'), _profile(sec, 'w_radps'))
+    pose = sec.optional_section('initial_pose')
+    pose.check_known({'x_m', 'y_m', 'theta_rad'})
+    initial = (pose.number('x_m', 0.0), pose.number('y_m', 0.0), pose.number('theta_rad', 0.0))
+    duration = sec.number('duration_s', reference.end_time_s + 3.0, low=0.0, low_open=True)
+    plant = sec.raw('plant', {}) or {}
+    if not isinstance(plant, dict):
+        raise ConfigError(source, 'plant', 'must be a mapping of robot.yaml keys')
+    return Scenario(name, str(sec.raw('description', '')), reference, duration, initial, plant, source)
+
+

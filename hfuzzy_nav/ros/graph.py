@@ -1,0 +1,237 @@
+"""The node graph, described once: each node's name, executable, module and
+parameters (its own schema, the robot keys and the preset sections it
+reads), and what one run of a scenario gives each node (parameters that
+depend on the scenario and the preset, remaps under a namespace).
+`hfuzzy-nav launch` and `launch/sim.launch.py` are both built from
+`plan()`. Plain data: no rclpy here, so the launch file, the README's
+tables and the tests read it without a ROS graph."""
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+
+from hfuzzy_nav.core.config import config_dir
+from hfuzzy_nav.core.schema import Param, Schema, flatten
+
+PACKAGE = 'hfuzzy_nav'
+MODES = ('position', 'velocity')
+GRAPH_TOPICS = ['joint_states', 'ground_truth/odom', 'odom', 'cmd_vel', 'cmd_vel_in',
+                'wheel_voltages', 'reference_path', '/clock']
+JOINT_NAMES = (
+    Param('left_joint', 'string', '', 'JointState name of the left wheel',
+          default='left_wheel_joint', read_only=True),
+    Param('right_joint', 'string', '', 'JointState name of the right wheel',
+          default='right_wheel_joint', read_only=True),
+)
+CONTROLLER_PRESET = Param('controller_preset', 'string', '',
+                          'controller preset: paper, enhanced, kanayama, pure_pursuit or a path '
+                          'to a preset .yaml', default='paper', read_only=True)
+
+
+def _pose(what):
+    return (Param('initial_x_m', 'double', 'm', f'{what} start pose x', default=0.0,
+                  low=-1e6, high=1e6, read_only=True),
+            Param('initial_y_m', 'double', 'm', f'{what} start pose y', default=0.0,
+                  low=-1e6, high=1e6, read_only=True),
+            Param('initial_theta_rad', 'double', 'rad', f'{what} start heading', default=0.0,
+                  low=-10.0, high=10.0, read_only=True))
+
+
+def _frames(what):
+    return (Param('frame_id', 'string', '', f'frame of the {what} pose (REP-105)', default='odom',
+                  read_only=True),
+            Param('child_frame_id', 'string', '', 'frame of the robot body (REP-105)',
+                  default='base_link', read_only=True))
+
+
+@dataclass(frozen=True)
+class NodeEntry:
+    name: str                     # node name and executable
+    module: str                   # python -m target
+    summary: str
+    schema: Schema                # its own parameters
+    robot_keys: tuple = ()        # robot description keys it reads (the plant: all)
+    preset_sections: tuple = ()   # preset key prefixes it reads, with controller_preset
+    sim_time: bool = True         # False: the plant, which is the clock
+
+    @property
+    def executable(self):
+        return self.name
+
+
+NODES = (
+    NodeEntry('diff_drive_sim', 'sim_plant.diff_drive_sim',
+              'the simulated robot: wheel_voltages in; joint_states, ground_truth/odom, /clock out',
+              Schema('diff_drive_sim', [
+                  Param('publish_period_s', 'double', 's', 'encoder and ground-truth period, '
+                        'simulated', default=0.01, low=1e-3, high=1.0, read_only=True),
+                  Param('real_time_factor', 'double', '', 'simulated seconds per wall second '
+                        '(with publish_clock)', default=1.0, low=0.05, high=100.0, read_only=True),
+                  Param('publish_clock', 'bool', '', 'publish /clock: the graph runs on simulated '
+                        'time', default=True, read_only=True),
+                  *_frames('ground-truth'),
+                  *JOINT_NAMES,
+                  *_pose('plant'),
+                  Param('stats_file', 'string', '', 'write loop timing statistics (JSON) here at '
+                        'shutdown; empty: none', default='', read_only=True),
+              ]), robot_keys=('*',), sim_time=False),
+    NodeEntry('odometry', 'hfuzzy_nav.ros.odometry',
+              'dead reckoning: joint_states, pose_correction in; odom out',
+              Schema('odometry', [
+                  *_frames('odometry'),
+                  *JOINT_NAMES,
+                  *_pose('odometry'),
+                  Param('correction_gain', 'double', '', 'weight of a pose_correction: 1 replaces '
+                        'the estimate', default=1.0, low=1e-3, high=1.0),
+                  Param('pose_variance', 'double_array', 'm^2, rad^2', 'diagonal of the pose '
+                        'covariance (x, y, z, roll, pitch, yaw)',
+                        default=[1e-3, 1e-3, 1e6, 1e6, 1e6, 1e-3], low=0.0, high=1e12, length=6),
+                  Param('twist_variance', 'double_array', '(m/s)^2, (rad/s)^2', 'diagonal of the '
+                        'twist covariance (vx, vy, vz, wx, wy, wz)',
+                        default=[1e-3, 1e6, 1e6, 1e6, 1e6, 1e-3], low=0.0, high=1e12, length=6),
+              ]), robot_keys=('wheel_radius_m', 'half_track_m'), preset_sections=('odometry',)),
+    NodeEntry('velocity_controller', 'hfuzzy_nav.ros.velocity_controller',
+              'the PFLC and PFAC (or PI wheel loops): cmd_vel, joint_states in; wheel_voltages out',
+              Schema('velocity_controller', [
+                  Param('cmd_vel_stamped', 'bool', '', 'subscribe to geometry_msgs/TwistStamped '
+                        'instead of Twist', default=False, read_only=True),
+                  Param('cmd_vel_timeout_s', 'double', 's', 'older commands are stale: the wheels '
+                        'get 0 V', default=0.5, low=0.01, high=60.0),
+                  Param('encoder_timeout_s', 'double', 's', 'no joint_states for this long (wall '
+                        'clock): 0 V', default=0.1, low=0.01, high=60.0),
+                  *JOINT_NAMES,
+              ]), robot_keys=('wheel_radius_m', 'half_track_m', 'supply_voltage_V'),
+              preset_sections=('sample_time_s', 'velocity_loops')),
+    NodeEntry('fuzzy_steering', 'hfuzzy_nav.ros.fuzzy_steering',
+              'the FS (or a baseline law): reference_path, odom, cmd_vel_in in; cmd_vel out',
+              Schema('fuzzy_steering', [
+                  Param('mode', 'string', '', 'position: track reference_path; velocity: relay '
+                        'cmd_vel_in', default='position', choices=MODES),
+                  Param('done_after_s', 'double', 's', 'a path is done this long after its last '
+                        'pose stamp', default=2.0, low=0.0, high=600.0),
+              ]), preset_sections=('sample_time_s', 'steering')),
+    NodeEntry('path_publisher', 'hfuzzy_nav.ros.path_publisher',
+              "a scenario's reference on reference_path (and its profile on cmd_vel_in)",
+              Schema('path_publisher', [
+                  Param('scenario', 'string', '', 'built-in scenario name or path to a scenario '
+                        '.yaml', default='s_curve', read_only=True),
+                  Param('start_delay_s', 'double', 's', "the path's first stamp is this long after "
+                        'publishing', default=1.0, low=0.0, high=600.0, read_only=True),
+                  Param('sample_period_s', 'double', 's', "spacing of the path's pose stamps",
+                        default=0.05, low=0.001, high=10.0, read_only=True),
+                  Param('frame_id', 'string', '', 'frame of the path', default='odom',
+                        read_only=True),
+                  Param('min_subscribers', 'integer', '', 'wait for this many reference_path '
+                        'subscribers before stamping the start', default=1, low=0, high=100,
+                        read_only=True),
+                  Param('profile_period_s', 'double', 's', 'period of the cmd_vel_in stream in '
+                        'velocity mode', default=0.01, low=0.001, high=1.0, read_only=True),
+              ])),
+    NodeEntry('recorder', 'hfuzzy_nav.tools.recorder',
+              'raw subscriptions to the graph\'s topics, written to a rosbag2 MCAP bag',
+              Schema('recorder', [
+                  Param('output', 'string', '', 'bag directory to create', default='bags/run',
+                        read_only=True),
+                  Param('topics', 'string_array', '', 'topics to record (relative names resolve '
+                        'in the namespace)', default=list(GRAPH_TOPICS), read_only=True),
+                  Param('flush_period_s', 'double', 's', 'flush the file this often: what a crash '
+                        'can lose', default=0.5, low=0.05, high=10.0, read_only=True),
+                  Param('queue_depth', 'integer', '', 'subscription history depth: absorbs bursts',
+                        default=1000, low=1, high=100000, read_only=True),
+              ])),
+)
+BY_NAME = {n.name: n for n in NODES}
+CONTROL_NODES = ('diff_drive_sim', 'odometry', 'velocity_controller', 'fuzzy_steering')
+
+
+def node(name):
+    return BY_NAME[name]
+
+
+def default_params_file():
+    return config_dir() / 'hfuzzy_nav.params.yaml'
+
+
+@dataclass(frozen=True)
+class GraphArgs:
+    """What one run of the graph is made of: the launch file's arguments and
+    the launcher's options, the same names in both."""
+    scenario: str = 's_curve'
+    controller_preset: str = 'paper'
+    namespace: str = ''
+    params_file: str = ''            # '' = config/hfuzzy_nav.params.yaml
+    real_time_factor: float = 1.0
+    record: str = ''                 # a bag directory: start the recorder too
+    min_subscribers: int = 1         # reference_path subscribers before the path starts
+    stats_file: str = ''             # the plant's loop statistics (JSON)
+
+    @classmethod
+    def from_strings(cls, values):
+        """GraphArgs from launch-argument strings (each field's type is its default's)."""
+        kwargs = {}
+        for f in fields(cls):
+            if f.name in values:
+                raw = values[f.name]
+                kwargs[f.name] = type(f.default)(raw) if not isinstance(f.default, str) else raw
+        return cls(**kwargs)
+
+
+@dataclass(frozen=True)
+class LaunchedNode:
+    """One node of one run: what both launchers give it."""
+    name: str
+    module: str
+    executable: str
+    namespace: str
+    params_files: tuple               # ROS parameter files, in order
+    parameters: dict = field(default_factory=dict)   # then these, last one wins
+    remaps: tuple = ()                # ((from, to), ...)
+    phase: str = 'graph'              # graph, recorder or path: the order the launcher starts them
+
+
+def normalise_namespace(namespace):
+    ns = namespace.strip('/')
+    return '/' + ns if ns else ''
+
+
+def plan(args, scenario):
+    """The LaunchedNodes of one run of `scenario` (a loaded core.scenarios.Scenario)."""
+    ns = normalise_namespace(args.namespace)
+    params_file = args.params_file or str(default_params_file())
+    remaps = (('/clock', f'{ns}/clock'),) if ns else ()   # several simulated robots, one domain
+    x0, y0, th0 = (float(v) for v in scenario.initial_pose)
+    pose = {'initial_x_m': x0, 'initial_y_m': y0, 'initial_theta_rad': th0}
+    given = {
+        'diff_drive_sim': dict(pose, real_time_factor=float(args.real_time_factor),
+                               stats_file=args.stats_file, **flatten(scenario.plant_overrides)),
+        'odometry': dict(pose),
+        'velocity_controller': {},
+        'fuzzy_steering': {'mode': scenario.mode},
+        'path_publisher': {'scenario': str(Path(scenario.source).resolve()),
+                           'min_subscribers': int(args.min_subscribers)},
+        'recorder': {'output': str(Path(args.record).resolve()) if args.record else ''},
+    }
+    out = []
+    for entry in NODES:
+        if entry.name == 'recorder' and not args.record:
+            continue
+        parameters = {'use_sim_time': entry.sim_time}
+        if entry.preset_sections:
+            parameters['controller_preset'] = args.controller_preset
+        parameters.update(given[entry.name])
+        phase = {'recorder': 'recorder', 'path_publisher': 'path'}.get(entry.name, 'graph')
+        out.append(LaunchedNode(entry.name, entry.module, entry.executable, ns, (params_file,),
+                                parameters, remaps, phase))
+    return out
+
+
+def every_parameter_name():
+    """Every parameter some node of the graph declares, for spotting typos in a
+    params file: node schemas, the robot description and the preset keys
+    (families as patterns)."""
+    from hfuzzy_nav.core.presets import PRESET_SCHEMA
+    from sim_plant.robot import ROBOT_SCHEMA
+    names = {CONTROLLER_PRESET.name, 'use_sim_time'}
+    for entry in NODES:
+        names.update(entry.schema.names())
+    names.update(ROBOT_SCHEMA.names())
+    names.update(PRESET_SCHEMA.names())
+    return names

@@ -1,0 +1,124 @@
+"""Schema parameters on an rclpy node: descriptors with their ranges and
+choices, declaration with one-line start-up errors, the checks of a live
+update, and refusing a params-file key that no node declares."""
+import difflib
+import sys
+
+from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
+                                SetParametersResult)
+
+from hfuzzy_nav.core.errors import ConfigError, HfuzzyError
+from hfuzzy_nav.core.schema import FROM_FILE, Param, flatten
+from hfuzzy_nav.ros.common import StartupError
+from hfuzzy_nav.ros.graph import every_parameter_name
+from sim_plant.robot import ROBOT_SCHEMA, load_robot_dict
+
+ALWAYS_ALLOWED_PREFIXES = ('qos_overrides.',)   # rclpy's own, read at publisher creation
+
+
+def descriptor(param):
+    """The ParameterDescriptor of a schema Param: description with unit, range, choices."""
+    unit = f' [{param.unit}]' if param.unit else ''
+    d = ParameterDescriptor(description=param.description + unit, read_only=param.read_only)
+    bounded = param.low is not None or param.high is not None
+    if param.kind == 'double' and bounded:
+        d.floating_point_range = [FloatingPointRange(
+            from_value=float(param.low if param.low is not None else -sys.float_info.max),
+            to_value=float(param.high if param.high is not None else sys.float_info.max), step=0.0)]
+    elif param.kind == 'integer' and bounded:
+        d.integer_range = [IntegerRange(from_value=int(param.low if param.low is not None else -2 ** 62),
+                                        to_value=int(param.high if param.high is not None else 2 ** 62),
+                                        step=0)]
+    if param.choices:
+        d.additional_constraints = 'one of: ' + ', '.join(param.choices)
+    return d
+
+
+def declare(node, params, values=None):
+    """Declare each (Param, name) pair, or Param, with its default (`values[name]`
+    when a file gives it, else the schema's); return {name: checked value}. A bad
+    value from a params file or the command line raises StartupError naming it."""
+    values = values or {}
+    out = {}
+    for item in params:
+        param, name = item if isinstance(item, tuple) else (item, item.name)
+        default = values[name] if name in values else param.default
+        if default is FROM_FILE:
+            raise StartupError(f'parameter {name}: no value (the file that should give it lacks it)')
+        try:
+            default = param.check(default, 'default', name)
+            declared = node.declare_parameter(name, default, descriptor(param))
+        except ConfigError as exc:
+            raise StartupError(f'parameter {name}: {exc.reason}') from None
+        except Exception as exc:  # rclpy raises several types for type and range errors
+            raise StartupError(f'parameter {name}: {_reason(exc)}') from None
+        try:
+            out[name] = param.check(declared.value, 'parameter', name)
+        except ConfigError as exc:
+            raise StartupError(f'parameter {name}: {exc.reason}') from None
+    return out
+
+
+def _reason(exc):
+    text = str(exc).strip().replace('\n', ' ')
+    return text or type(exc).__name__
+
+
+def refuse_unknown_overrides(node):
+    """Stop at start-up when the params files or the command line give this node
+    a parameter that no node of the graph declares (ROS would ignore it, and a
+    typo would run the robot on a default)."""
+    known = None
+    # rclpy keeps the overrides meant for this node (params files, -p) here.
+    for name in sorted(getattr(node, '_parameter_overrides', {})):
+        if node.has_parameter(name) or name.startswith(ALWAYS_ALLOWED_PREFIXES):
+            continue
+        if known is None:
+            known = every_parameter_name()
+            concrete = sorted(k for k in known if '{' not in k) + sorted(
+                n for n in node._parameters)
+        if name in known or _matches_family(name, known):
+            continue
+        close = difflib.get_close_matches(name, concrete, n=1, cutoff=0.6)
+        hint = f'; did you mean {close[0]}?' if close else ''
+        raise StartupError(f'parameter {name}: no node declares it{hint}')
+
+
+def _matches_family(name, known):
+    return any(Param(k, 'string', '', '').matches(name) for k in known if '{' in k)
+
+
+def check_updates(params_by_name, params):
+    """({name: checked value}, None) or (None, reason) for a set-parameters request."""
+    updates = {}
+    for p in params:
+        param = params_by_name.get(p.name)
+        if param is None:
+            if p.name == 'use_sim_time':
+                continue
+            return None, f'parameter {p.name}: not a parameter of this node'
+        if param.read_only:
+            return None, f'parameter {p.name}: read-only, set it at start-up'
+        try:
+            updates[p.name] = param.check(p.value, 'parameter', p.name)
+        except ConfigError as exc:
+            return None, f'parameter {p.name}: {exc.reason}'
+    return updates, None
+
+
+def accept(ok=True, reason=''):
+    return SetParametersResult(successful=ok, reason=reason)
+
+
+def declare_robot(node, names):
+    """Declare robot-description keys (read-only) with config/robot.yaml's values."""
+    try:
+        data, _ = load_robot_dict()
+    except HfuzzyError as exc:
+        raise StartupError(str(exc)) from None
+    flat = flatten(data)
+    params = [ROBOT_SCHEMA.by_name[n] for n in (names if names != ('*',) else ROBOT_SCHEMA.names())]
+    missing = [p.name for p in params if p.name not in flat]
+    if missing:
+        raise StartupError(f'config/robot.yaml: {missing[0]}: missing')
+    return declare(node, params, flat), {p.name: p for p in params}

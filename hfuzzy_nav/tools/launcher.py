@@ -1,0 +1,265 @@
+"""`hfuzzy-nav launch`: the node graph as separate processes, without
+ros2 launch. Starts the nodes, publishes the scenario's path, watches the
+run, stops every process by its PID, and reports the metrics."""
+import json
+import os
+import signal
+import subprocess
+import sys
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import yaml
+
+from hfuzzy_nav.core.errors import HfuzzyError
+from hfuzzy_nav.ros import graph
+
+RECORD_BEFORE_START = ('joint_states', 'ground_truth/odom', 'odom', 'cmd_vel', 'wheel_voltages')
+STARTUP_TIMEOUT_S = 60.0
+STOP_TIMEOUT_S = 5.0
+
+
+def write_run_params(path, launched):
+    """The per-run parameter file: each node's plan parameters in its own section."""
+    doc = {f'/**/{n.name}': {'ros__parameters': dict(n.parameters)} for n in launched}
+    Path(path).write_text(yaml.safe_dump(doc, sort_keys=False))
+    return path
+
+
+def command_line(launched, run_params):
+    """`python -m MODULE --ros-args ...` for one LaunchedNode: its params files,
+    then the run's file with its plan parameters, then its remaps."""
+    cmd = [sys.executable, '-m', launched.module, '--ros-args']
+    if launched.namespace:
+        cmd += ['-r', f'__ns:={launched.namespace}']
+    for f in launched.params_files:
+        cmd += ['--params-file', str(f)]
+    cmd += ['--params-file', str(run_params)]
+    for src, dst in launched.remaps:
+        cmd += ['-r', f'{src}:={dst}']
+    return cmd
+
+
+class NodeProcess:
+    def __init__(self, name, cmd, log_path, env):
+        self.name, self.cmd, self.log_path = name, cmd, Path(log_path)
+        self.log = open(self.log_path, 'wb')
+        self.proc = subprocess.Popen(cmd, stdout=self.log, stderr=subprocess.STDOUT, env=env,
+                                     stdin=subprocess.DEVNULL)
+        self.pid = self.proc.pid
+        self.stopping = False
+
+    def died(self):
+        """The exit code if it ended without being asked to, else None."""
+        code = self.proc.poll()
+        return None if code is None or self.stopping else code
+
+    def tail(self, lines=8):
+        self.log.flush()
+        try:
+            text = self.log_path.read_text(errors='replace').strip().splitlines()
+        except OSError:
+            return ''
+        return '\n'.join(text[-lines:])
+
+
+def stop_processes(procs, timeout_s=STOP_TIMEOUT_S):
+    """SIGINT every process, then SIGTERM, then SIGKILL; returns {name: exit code}."""
+    for p in procs:
+        p.stopping = True
+        if p.proc.poll() is None:
+            p.proc.send_signal(signal.SIGINT)
+    for sig, wait_s in ((signal.SIGTERM, timeout_s), (signal.SIGKILL, 2.0), (None, 5.0)):
+        deadline = time.monotonic() + wait_s
+        for p in procs:
+            try:
+                p.proc.wait(max(0.0, deadline - time.monotonic()))
+            except subprocess.TimeoutExpired:
+                pass
+        alive = [p for p in procs if p.proc.poll() is None]
+        if not alive or sig is None:
+            break
+        for p in alive:
+            p.proc.send_signal(sig)
+    for p in procs:
+        p.log.close()
+    return {p.name: p.proc.returncode for p in procs}
+
+
+class Launch:
+    """One run of the graph; `run()` returns a result dict."""
+
+    def __init__(self, scenario_name, controller='paper', namespace='', rate=1.0,
+                 duration_s=None, params_file=None, log_dir=None, progress=print,
+                 record_dir=None):
+        from hfuzzy_nav.core.presets import load_preset
+        from hfuzzy_nav.core.scenarios import load_scenario
+        self.scenario = load_scenario(scenario_name)
+        self.controller = controller
+        self.preset = load_preset(controller)
+        self.namespace = graph.normalise_namespace(namespace)
+        if not 0.05 <= rate <= 100.0:
+            raise HfuzzyError(f'--rate: must be between 0.05 and 100, got {rate}')
+        self.rate = rate
+        self.duration_s = duration_s or self.scenario.duration_s
+        self.params_file = Path(params_file) if params_file else graph.default_params_file()
+        if not self.params_file.is_file():
+            raise HfuzzyError(f'{self.params_file}: params file not found')
+        self.log_dir = Path(log_dir or tempfile.mkdtemp(prefix='hfuzzy_launch_'))
+        self.log_dir.mkdir(parents=True, exist_ok=True)
+        self.progress = progress
+        self.record_dir = Path(record_dir).resolve() if record_dir else None
+        if self.record_dir and self.record_dir.exists() and any(self.record_dir.iterdir()):
+            raise HfuzzyError(f'--record {self.record_dir}: already exists and is not empty')
+        self.procs = []
+
+    def graph_args(self, stats_file):
+        # The path waits for fuzzy_steering and the monitor (and the recorder).
+        return graph.GraphArgs(scenario=self.scenario.source, controller_preset=str(self.controller),
+                               namespace=self.namespace, params_file=str(self.params_file),
+                               real_time_factor=self.rate,
+                               record=str(self.record_dir) if self.record_dir else '',
+                               min_subscribers=3 if self.record_dir else 2,
+                               stats_file=str(stats_file))
+
+    def start(self, launched, run_params):
+        proc = NodeProcess(launched.name, command_line(launched, run_params),
+                           self.log_dir / f'{launched.name}.log', dict(os.environ))
+        self.procs.append(proc)
+        return proc
+
+    def check_alive(self):
+        for p in self.procs:
+            code = p.died()
+            if code is not None:
+                raise NodeDied(p, code)
+
+    def run(self):
+        import rclpy
+        from hfuzzy_nav.tools.launch_monitor import RunMonitor
+        stats_file = self.log_dir / 'diff_drive_sim_stats.json'
+        launched = graph.plan(self.graph_args(stats_file), self.scenario)
+        run_params = write_run_params(self.log_dir / 'run.params.yaml', launched)
+        phases = {phase: [n for n in launched if n.phase == phase]
+                  for phase in ('graph', 'recorder', 'path')}
+        context = rclpy.Context()
+        rclpy.init(context=context, args=['--ros-args', '-p', 'use_sim_time:=true']
+                   + (['-r', f'__ns:={self.namespace}', '-r', f'/clock:={self.namespace}/clock']
+                      if self.namespace else []))
+        monitor = RunMonitor(context)
+        executor = rclpy.executors.SingleThreadedExecutor(context=context)
+        executor.add_node(monitor)
+        spinner = threading.Thread(target=executor.spin, daemon=True)
+        spinner.start()
+        try:
+            for n in phases['graph'] + phases['recorder']:
+                self.start(n, run_params)
+            self.progress(f'started {", ".join(f"{p.name} (pid {p.pid})" for p in self.procs)}')
+            self.wait_until(lambda: monitor.graph_ready([n.name for n in phases['graph']]),
+                            STARTUP_TIMEOUT_S, 'the nodes to come up')
+            if self.record_dir:
+                self.wait_until(lambda: monitor.subscribed('recorder', RECORD_BEFORE_START),
+                                STARTUP_TIMEOUT_S, 'the recorder to subscribe')
+            for n in phases['path']:
+                path_proc = self.start(n, run_params)
+                self.progress(f'started {path_proc.name} (pid {path_proc.pid})')
+            self.wait_until(lambda: monitor.start_s is not None, STARTUP_TIMEOUT_S,
+                            'the reference path')
+            start = monitor.start_s
+            end = start + self.duration_s
+            self.progress(f'tracking {self.scenario.name} ({self.scenario.mode} mode) with the '
+                          f'{self.preset.name} controller for {self.duration_s:.1f} s at rate {self.rate}')
+            window_wall0 = None
+            last_print = 0.0
+            while True:
+                self.check_alive()
+                now = monitor.sim_now_s()
+                if window_wall0 is None and now >= start:
+                    window_wall0 = time.monotonic()
+                    monitor.mark_window()
+                if now >= end:
+                    break
+                if time.monotonic() - last_print >= 1.0 and now >= start:
+                    last_print = time.monotonic()
+                    self.progress(f'  t={now - start:5.1f}/{self.duration_s:.1f} s  '
+                                  f'position error {monitor.current_error_m():.3f} m')
+                time.sleep(0.02)
+            wall = time.monotonic() - window_wall0
+            counts = monitor.window_counts()
+        finally:
+            codes = stop_processes(self.procs)
+            executor.shutdown(timeout_sec=2.0)
+            spinner.join(timeout=2.0)
+            monitor.destroy_node()
+            rclpy.try_shutdown(context=context)
+        bad = {n: c for n, c in codes.items() if c not in (0, -signal.SIGINT)}
+        if bad:
+            name, code = next(iter(bad.items()))
+            raise HfuzzyError(f'node {name} exited with status {code} when stopped '
+                              f'(log: {self.log_dir / (name + ".log")})')
+        return self.result(monitor, start, end, wall, counts, stats_file)
+
+    def wait_until(self, condition, timeout_s, what):
+        deadline = time.monotonic() + timeout_s
+        while not condition():
+            self.check_alive()
+            if time.monotonic() > deadline:
+                raise HfuzzyError(f'timed out after {timeout_s:.0f} s waiting for {what} '
+                                  f'(logs in {self.log_dir})')
+            time.sleep(0.05)
+
+    def result(self, monitor, start, end, wall, counts, stats_file):
+        metrics = monitor.metrics(start, end, wall)
+        rates = {topic: n / wall for topic, n in counts.items()}
+        try:
+            stats = json.loads(Path(stats_file).read_text())
+        except (OSError, ValueError):
+            stats = {}
+        out = {'metrics': metrics, 'rates_hz': rates, 'plant': stats,
+               'scenario': self.scenario.name, 'controller': self.preset.name,
+               'namespace': self.namespace, 'log_dir': str(self.log_dir)}
+        if self.record_dir:
+            from hfuzzy_nav.tools.bag import BagReader
+            out['bag'] = str(self.record_dir)
+            out['bag_counts'] = BagReader(self.record_dir).counts()
+        return out
+
+
+class NodeDied(HfuzzyError):
+    def __init__(self, proc, code):
+        tail = proc.tail()
+        super().__init__(f'node {proc.name} (pid {proc.pid}) died with status {code}'
+                         + (f': {tail.splitlines()[-1]}' if tail else ''))
+        self.node_name, self.code = proc.name, code
+
+
+def format_rates(result):
+    lines = ['achieved rates (messages per wall second):']
+    for topic, hz in sorted(result['rates_hz'].items()):
+        lines.append(f'  {topic:<20} {hz:7.1f} Hz')
+    st = result.get('plant') or {}
+    if st.get('replies'):
+        lines.append(f"joint_states -> wheel_voltages latency: p50 {st['latency_p50_ms']:.2f} ms, "
+                     f"p99 {st['latency_p99_ms']:.2f} ms, max {st['latency_max_ms']:.2f} ms "
+                     f"over {st['replies']} cycles; {st['late_replies']} late")
+    return '\n'.join(lines)
+
+
+def report_launch(result, json_path=None):
+    """Print the metrics, rates, loop latency and recorded counts; write JSON."""
+    from hfuzzy_nav.core.metrics import format_table
+    from hfuzzy_nav.tools.result_files import write_json
+    print(format_table(result['metrics'], f'{result["scenario"]} with the {result["controller"]} '
+                                          'controller, node graph over DDS'))
+    print(format_rates(result))
+    if result.get('bag'):
+        print(f"recorded {result['bag']}:")
+        for topic, n in sorted(result['bag_counts'].items()):
+            print(f'  {topic:<32} {n:8d}')
+    if json_path:
+        write_json(json_path, dict(result['metrics'], scenario=result['scenario'],
+                                   controller=result['controller'], rates_hz=result['rates_hz'],
+                                   loop=result['plant']))
+        print(f'metrics: {json_path}')

@@ -1,0 +1,81 @@
+"""recorder: raw subscriptions (no deserialisation) to the graph's topics,
+or the ones named, written to a rosbag2 MCAP bag. The file is flushed every
+flush_period_s, so SIGKILL loses at most that much; SIGINT finalises the bag
+and prints message counts per topic."""
+import sys
+
+from rclpy.clock import Clock, ClockType
+
+from hfuzzy_nav.ros.common import HfuzzyNode, StartupError, message_class, run
+from hfuzzy_nav.ros.graph import node
+from hfuzzy_nav.ros.parameters import declare, refuse_unknown_overrides
+from hfuzzy_nav.tools.bag import BagError, BagWriter
+from hfuzzy_nav.tools.bag_qos import profile_to_dict, request_for_offers
+
+ENTRY = node('recorder')
+
+
+class RecorderNode(HfuzzyNode):
+    node_name = ENTRY.name
+
+    def __init__(self):
+        super().__init__()
+        self.p = declare(self, ENTRY.schema)
+        refuse_unknown_overrides(self)
+        try:
+            self.writer = BagWriter(self.p['output'])
+        except (BagError, OSError) as exc:
+            raise StartupError(f'parameter output: {exc}') from None
+        self.wanted = [self.resolve_topic_name(t) for t in self.p['topics']]
+        self.subs = {}
+        self.create_timer(0.2, self.discover, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.create_timer(self.p['flush_period_s'], self.writer.flush,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.discover()
+
+    def discover(self):
+        types = dict(self.get_topic_names_and_types())
+        for topic in self.wanted:
+            if topic in self.subs or topic not in types:
+                continue
+            offers = [info.qos_profile for info in self.get_publishers_info_by_topic(topic)]
+            if not offers:
+                continue
+            msgtype = types[topic][0]
+            try:
+                info = self.writer.add_topic(topic, msgtype, [profile_to_dict(q) for q in offers])
+                msg_class = message_class(msgtype)
+            except (BagError, ImportError, AttributeError) as exc:
+                self.get_logger().error(f'cannot record {topic}: {exc}')
+                self.subs[topic] = None
+                continue
+            self.subs[topic] = self.create_subscription(
+                msg_class, topic, self._writer_for(info),
+                request_for_offers(offers, self.p['queue_depth']), raw=True)
+            self.get_logger().info(f'recording {topic} ({msgtype})')
+
+    def _writer_for(self, info):
+        clock = self.get_clock()
+        write = self.writer.write
+
+        def on_message(data):
+            write(info, clock.now().nanoseconds, data)
+        return on_message
+
+    def on_shutdown(self):
+        self.writer.close()
+        counts = {t.name: t.count for t in self.writer.file.topics.values()}
+        print(f'recorded {sum(counts.values())} messages to {self.writer.dir}', file=sys.stderr)
+        for name, n in sorted(counts.items()):
+            print(f'  {name:<32} {n:8d}', file=sys.stderr)
+        missing = [t for t in self.wanted if t not in self.subs]
+        if missing:
+            print(f'  never published: {", ".join(missing)}', file=sys.stderr)
+
+
+def main(args=None):
+    return run(RecorderNode, args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
