@@ -8,9 +8,9 @@ PROG = 'hfuzzy-nav'
 
 
 def cmd_sim(args):
-    from hfuzzy_nav.tools.simulate import load_run_inputs, report_run, run
+    from hfuzzy_nav.tools.simulate import load_run_inputs, report_run, simulate
     inputs = load_run_inputs(args.scenario, args.controller, args.set, args.robot)
-    report_run(inputs, run(inputs), json_path=args.json, csv_path=args.csv)
+    report_run(inputs, simulate(inputs), json_path=args.json, csv_path=args.csv)
     return 0
 
 

@@ -18,26 +18,23 @@ from std_msgs.msg import Float64MultiArray
 
 from hfuzzy_nav.core.dead_reckoning import WheelRates
 from hfuzzy_nav.core.errors import HfuzzyError
-from hfuzzy_nav.ros.common import HfuzzyNode, StartupError, finite, run, warn_dropped
+from hfuzzy_nav.ros.common import HfuzzyNode, finite, run, warn_dropped
 from hfuzzy_nav.ros.conversions import odometry_msg, s_to_stamp, stamp_to_s
 from hfuzzy_nav.ros.graph import node
-from hfuzzy_nav.ros.parameters import declare, declare_robot, refuse_unknown_overrides
+from hfuzzy_nav.ros.parameters import StartupError, declare_robot
 from hfuzzy_nav.ros.qos import CLOCK_QOS, CONTROL_QOS
 from sim_plant.dynamics import DiffDrivePlant, PlantState
 from sim_plant.encoders import Encoders
 from sim_plant.robot import robot_from_flat
 
-ENTRY = node('diff_drive_sim')
 
 
 class DiffDriveSimNode(HfuzzyNode):
-    node_name = ENTRY.name
+    entry = node('diff_drive_sim')
 
     def __init__(self):
         super().__init__()
-        self.p = declare(self, ENTRY.schema)
-        values, _ = declare_robot(self, ENTRY.robot_keys)
-        refuse_unknown_overrides(self)
+        values, _ = declare_robot(self, self.entry.robot_keys)
         try:
             self.robot = robot_from_flat(values, 'parameters')
         except HfuzzyError as exc:

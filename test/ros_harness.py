@@ -130,5 +130,16 @@ class TestNode:
         self.node.destroy_client(client)
         return future.result().results
 
+    def get_parameters(self, node_name, *names):
+        """GetParameters on another node; returns {name: value}."""
+        from rcl_interfaces.srv import GetParameters
+        from rclpy.parameter import parameter_value_to_python
+        client = self.node.create_client(GetParameters, f'{node_name}/get_parameters')
+        self.spin_until(client.service_is_ready, 20.0, f'{node_name}/get_parameters')
+        future = client.call_async(GetParameters.Request(names=list(names)))
+        self.spin_until(future.done, 10.0, 'get_parameters reply')
+        self.node.destroy_client(client)
+        return {n: parameter_value_to_python(v) for n, v in zip(names, future.result().values)}
+
     def destroy(self):
         self.node.destroy_node()

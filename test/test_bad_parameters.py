@@ -4,6 +4,18 @@ import pytest
 from ros_harness import NodeProc
 
 
+def start_with(tmp_path, module, params_text):
+    """(exit status, output) of `module` started with a params file of `params_text`."""
+    path = tmp_path / 'test.params.yaml'
+    path.write_text(params_text)
+    proc = NodeProc(module, params_files=[path], log_dir=tmp_path)
+    try:
+        code = proc.wait(30)
+    finally:
+        proc.stop()
+    return code, proc.output()
+
+
 @pytest.mark.parametrize('module, params, key', [
     ('hfuzzy_nav.ros.odometry', '/**/odometry:\n  ros__parameters:\n    wheel_radius_m: -0.1\n',
      'wheel_radius_m'),
@@ -21,14 +33,7 @@ from ros_harness import NodeProc
      'left_motor.armature_resistance_ohm'),
 ])
 def test_bad_parameter_file_refuses_to_start(tmp_path, module, params, key):
-    path = tmp_path / 'bad.params.yaml'
-    path.write_text(params)
-    proc = NodeProc(module, params_files=[path], log_dir=tmp_path)
-    try:
-        code = proc.wait(30)
-    finally:
-        proc.stop()
-    out = proc.output()
+    code, out = start_with(tmp_path, module, params)
     assert code == 2, out
     assert key in out and 'Traceback' not in out, out
 
@@ -37,14 +42,7 @@ def test_bad_parameter_file_refuses_to_start(tmp_path, module, params, key):
                                     'sim_plant.diff_drive_sim'])
 def test_a_misspelt_key_is_refused_naming_the_nearest_valid_one(tmp_path, module):
     """ROS ignores a key no node declares; a typo would run the robot on a default."""
-    path = tmp_path / 'typo.params.yaml'
-    path.write_text('/**:\n  ros__parameters:\n    cmd_vel_timout_s: 1.0\n')
-    proc = NodeProc(module, params_files=[path], log_dir=tmp_path)
-    try:
-        code = proc.wait(30)
-    finally:
-        proc.stop()
-    out = proc.output()
+    code, out = start_with(tmp_path, module, '/**:\n  ros__parameters:\n    cmd_vel_timout_s: 1.0\n')
     assert code == 2, out
     assert 'cmd_vel_timout_s: no node declares it; did you mean cmd_vel_timeout_s?' in out, out
     assert 'Traceback' not in out and len(out.strip().splitlines()) == 1, out
@@ -60,3 +58,11 @@ def test_a_key_meant_for_another_node_is_accepted(tmp_path, probe):
         assert proc.proc.poll() is None, proc.output()
     finally:
         proc.stop()
+
+
+def test_a_term_the_preset_does_not_define_is_refused(tmp_path):
+    code, out = start_with(tmp_path, 'hfuzzy_nav.ros.fuzzy_steering',
+                           '/**:\n  ros__parameters:\n    steering.inputs.d_e.terms.PX: [0.0, 0.2, 0.4]\n')
+    assert code == 2, out
+    assert 'steering.inputs.d_e.terms.PX: not a key of the preset; did you mean ' \
+           'steering.inputs.d_e.terms.P' in out, out

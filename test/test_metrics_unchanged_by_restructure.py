@@ -11,7 +11,7 @@ import pytest
 from hfuzzy_nav.core.presets import BUILTIN_PRESETS
 from hfuzzy_nav.core.scenarios import builtin_scenarios
 from hfuzzy_nav.tools.bench import control_matrix
-from hfuzzy_nav.tools.simulate import load_run_inputs, run
+from hfuzzy_nav.tools.simulate import load_run_inputs, simulate
 
 DATA = Path(__file__).parent / 'data'
 TIMING = ('wall_time_s', 'real_time_factor')
@@ -36,7 +36,7 @@ def assert_same(got, want, what):
 @pytest.mark.parametrize('preset', BUILTIN_PRESETS)
 def test_every_scenario_with_every_preset_keeps_its_metrics(scenario, preset):
     want = recorded('metrics_before_restructure.json')[f'{scenario}/{preset}']
-    assert_same(run(load_run_inputs(scenario, preset)).metrics, want, f'{scenario}/{preset}')
+    assert_same(simulate(load_run_inputs(scenario, preset)).metrics, want, f'{scenario}/{preset}')
 
 
 def test_every_robustness_case_keeps_its_metrics():

@@ -61,3 +61,12 @@ def test_wrap_angle_range():
     assert wrap_angle(math.pi) == pytest.approx(math.pi)
     assert wrap_angle(-math.pi) == pytest.approx(math.pi)
     assert wrap_angle(3 * math.pi / 2) == pytest.approx(-math.pi / 2)
+
+
+def test_wheel_rates_differentiate_successive_readings_and_skip_repeats():
+    from hfuzzy_nav.core.dead_reckoning import WheelRates
+    rates = WheelRates()
+    assert rates.update(1.0, 2.0, 0.01) is None          # the first reading only sets the angles
+    assert rates.update(1.04, 2.02, 0.01) == pytest.approx((4.0, 2.0))
+    assert rates.update(1.05, 2.03, 0.0) is None         # a repeated stamp gives no speed
+    assert rates.update(1.06, 2.04, 0.01) == pytest.approx((1.0, 1.0))

@@ -72,3 +72,10 @@ def test_nan_encoder_readings_are_dropped(probe, odometry):
     probe.spin_for(0.2)
     assert all(math.isfinite(m.pose.pose.position.x) for m in out)
     assert len(out) == 2  # the NaN reading produced nothing
+
+
+@pytest.mark.parametrize('preset, integration', [('paper', 'euler'), ('enhanced', 'exact_arc')])
+def test_the_integration_is_the_presets(probe, procs, preset, integration):
+    procs.append(NodeProc('hfuzzy_nav.ros.odometry', '-p', f'controller_preset:={preset}'))
+    got = probe.get_parameters('odometry', 'odometry.integration', 'wheel_radius_m')
+    assert got == {'odometry.integration': integration, 'wheel_radius_m': 0.125}

@@ -130,9 +130,6 @@ class Section:
     def integer(self, name, default=..., low=None):
         return self._check(name, default, 'integer', low=low)
 
-    def boolean(self, name, default=...):
-        return self._check(name, default, 'bool')
-
     def choice(self, name, choices, default=...):
         return self._check(name, default, 'string', choices=tuple(choices))
 

@@ -27,6 +27,21 @@ def _gain(name, unit, description, **kw):
                  **kw)
 
 
+def _loop(loop, unit, speed_unit, e, what, per):
+    """The gains of one velocity loop: the PFLC (e_v) or the PFAC (e_w), eq 27."""
+    k = f'velocity_loops.{loop}.'
+    return [
+        _gain(f'{k}feedforward_gain_V_per_{unit}', f'V/({speed_unit})', f'K_{e} of the {what}'),
+        _gain(f'{k}output_scale_V', 'V', f'C_{e}: scale of the fuzzy correction'),
+        _gain(f'{k}error_scale_{unit}', speed_unit, f'E_{e}: e_{e} / E_{e} = 1 is "big"',
+              low_open=True),
+        _gain(f'{k}error_change_scale_{unit}', speed_unit,
+              f'D_{e}: change of e_{e} per sample that is "big"', low_open=True),
+        _gain(f'{k}integral_gain_V_per_{per}', f'V/{per}',
+              f'integral action on e_{e} (0: none, as in the paper)'),
+    ]
+
+
 def _fuzzy_terms(prefix, what):
     """The term families of one fuzzy system: inputs' universes and terms, outputs' centres."""
     return [
@@ -39,7 +54,7 @@ def _fuzzy_terms(prefix, what):
         Param(f'{prefix}.outputs.{{output}}.terms', 'string_array', '',
               f'the term names of a {what} output, in order'),
         Param(f'{prefix}.outputs.{{output}}.range', 'double_array', "the output's",
-              f'[low, high]: the terms\' centres are equally spaced over it', length=2),
+              "[low, high]: the terms' centres are equally spaced over it", length=2),
         Param(f'{prefix}.outputs.{{output}}.centres.{{term}}', 'double', "the output's",
               f'the centre of one term of a {what} output (instead of terms and range)'),
     ]
@@ -74,21 +89,8 @@ PRESET_SCHEMA = Schema('Controller presets (`config/controllers/*.yaml`)', [
     Param('velocity_loops.type', 'string', '', 'fuzzy: the PFLC and PFAC; pi: PI wheel loops',
           default='fuzzy', choices=VELOCITY_LOOP_TYPES),
     *_fuzzy_terms('velocity_loops', 'PFLC/PFAC (Table 1)'),
-    _gain('velocity_loops.linear.feedforward_gain_V_per_mps', 'V/(m/s)', 'K_v of the PFLC'),
-    _gain('velocity_loops.linear.output_scale_V', 'V', 'C_v: scale of the fuzzy correction'),
-    _gain('velocity_loops.linear.error_scale_mps', 'm/s', 'E_v: e_v / E_v = 1 is "big"',
-          low_open=True),
-    _gain('velocity_loops.linear.error_change_scale_mps', 'm/s', 'D_v: change of e_v per '
-          'sample that is "big"', low_open=True),
-    _gain('velocity_loops.linear.integral_gain_V_per_m', 'V/m', 'integral action on e_v '
-          '(0: none, as in the paper)'),
-    _gain('velocity_loops.angular.feedforward_gain_V_per_radps', 'V/(rad/s)', 'K_w of the PFAC'),
-    _gain('velocity_loops.angular.output_scale_V', 'V', 'C_w: scale of the fuzzy correction'),
-    _gain('velocity_loops.angular.error_scale_radps', 'rad/s', 'E_w', low_open=True),
-    _gain('velocity_loops.angular.error_change_scale_radps', 'rad/s', 'D_w: change of e_w per '
-          'sample that is "big"', low_open=True),
-    _gain('velocity_loops.angular.integral_gain_V_per_rad', 'V/rad', 'integral action on e_w '
-          '(0: none, as in the paper)'),
+    *_loop('linear', 'mps', 'm/s', 'v', 'PFLC', 'm'),
+    *_loop('angular', 'radps', 'rad/s', 'w', 'PFAC', 'rad'),
     _gain('velocity_loops.pi.proportional_gain_V_per_radps', 'V/(rad/s)', 'P gain per wheel'),
     _gain('velocity_loops.pi.integral_gain_V_per_rad', 'V/rad', 'I gain per wheel'),
     _gain('velocity_loops.pi.feedforward_gain_V_per_radps', 'V/(rad/s)', 'back-EMF feed-forward '

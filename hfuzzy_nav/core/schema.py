@@ -43,7 +43,7 @@ class Param:
         return '{' in self.name
 
     def matches(self, key):
-        return bool(_pattern(self.name).fullmatch(key))
+        return name_matches(self.name, key)
 
     def range_text(self):
         """The range or choices as the README shows them."""
@@ -118,6 +118,17 @@ def _number(value, integer, source, key):
 _PATTERNS = {}
 
 
+def name_matches(name, key):
+    """Whether `key` is `name`, or one of the family `name` describes."""
+    return name == key or ('{' in name and bool(_pattern(name).fullmatch(key)))
+
+
+def nearest(key, names):
+    """'; did you mean X?' for the closest of `names` to a misspelt `key`, or ''."""
+    close = difflib.get_close_matches(key, sorted(n for n in names if '{' not in n), n=1, cutoff=0.6)
+    return f'; did you mean {close[0]}?' if close else ''
+
+
 def _pattern(name):
     if name not in _PATTERNS:
         parts = re.split(r'(\{[^}]+\})', name)
@@ -177,12 +188,9 @@ class Schema:
     def names(self):
         return [p.name for p in self.params]
 
-    def unknown(self, source, key, known=None):
+    def unknown(self, source, key):
         """The ConfigError for a key nothing declares, with the nearest valid name."""
-        known = list(known) if known is not None else self.names()
-        close = difflib.get_close_matches(key, known, n=1, cutoff=0.6)
-        hint = f'; did you mean {close[0]}?' if close else ''
-        return ConfigError(source, key, f'unknown key{hint}')
+        return ConfigError(source, key, f'unknown key{nearest(key, self.names())}')
 
     def check_flat(self, flat, source):
         """Every key of a flat {dotted key: value} checked: {key: coerced value}."""

@@ -12,11 +12,6 @@ def posture_error(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad):
     return c * dx + s * dy, -s * dx + c * dy, wrap_angle(ref_theta_rad - theta_rad)
 
 
-def polar_error(e_x, e_y):
-    """(d_e, phi): distance and bearing of the position error, the FS's inputs."""
-    return math.hypot(e_x, e_y), math.atan2(e_y, e_x)
-
-
 class FuzzySteering:
     """The FS, optionally with the `enhanced` preset's additions.
 

@@ -7,20 +7,18 @@ import rclpy
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
-from hfuzzy_nav.core.errors import HfuzzyError
-
-
-class StartupError(HfuzzyError):
-    """A node cannot start: bad parameters or config."""
+from hfuzzy_nav.ros.parameters import StartupError, declare, refuse_unknown_overrides
 
 
 class HfuzzyNode(Node):
-    """A node of this package: `node_name` is its name and executable."""
+    """A node of this package, described by `entry` (a ros.graph.NodeEntry):
+    its name, and its own parameters, declared here into `self.p`."""
 
-    node_name = 'hfuzzy_nav'
+    entry = None
 
     def __init__(self):
-        super().__init__(self.node_name)
+        super().__init__(self.entry.name)
+        self.p = declare(self, self.entry.schema)
 
     def on_shutdown(self):
         """Called once after spinning stops (finalise files, print summaries)."""
@@ -44,16 +42,19 @@ def warn_dropped(node, what):
 def run(node_class, args=None):
     """Create the node, spin until Ctrl-C or SIGTERM, shut down cleanly.
 
-    A StartupError prints one line and exits with status 2.
+    Once the node has declared everything, a parameter it was given that no
+    node declares stops it. A StartupError prints one line and exits with
+    status 2.
     """
     rclpy.init(args=args)
     node = None
     code = 0
     try:
         node = node_class()
+        refuse_unknown_overrides(node)
         rclpy.spin(node)
     except StartupError as exc:
-        print(f'[{node_class.node_name}] error: {exc}', file=sys.stderr)
+        print(f'[{node_class.entry.name}] error: {exc}', file=sys.stderr)
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass

@@ -13,22 +13,19 @@ from nav_msgs.msg import Odometry, Path
 from hfuzzy_nav.ros.common import HfuzzyNode, finite, run, warn_dropped
 from hfuzzy_nav.ros.conversions import path_to_reference, planar_pose, stamp_to_s
 from hfuzzy_nav.ros.graph import node
-from hfuzzy_nav.ros.parameters import accept, declare, refuse_unknown_overrides
+from hfuzzy_nav.ros.parameters import accept
 from hfuzzy_nav.ros.preset_parameters import PresetParameters
 from hfuzzy_nav.ros.qos import CONTROL_QOS, LATCHED_QOS
 
-ENTRY = node('fuzzy_steering')
 IDLE_ZERO_COMMANDS = 5  # zero Twists sent when a path ends, before going silent
 
 
 class FuzzySteeringNode(HfuzzyNode):
-    node_name = ENTRY.name
+    entry = node('fuzzy_steering')
 
     def __init__(self):
         super().__init__()
-        self.p = declare(self, ENTRY.schema)
-        self.presets = PresetParameters(self, ENTRY.preset_sections)
-        refuse_unknown_overrides(self)
+        self.presets = PresetParameters(self, self.entry.preset_sections)
         self.steering = self.presets.preset.make_steering()
         self.reference = None      # SampledReference, times relative to start_s
         self.start_s = 0.0
@@ -46,7 +43,7 @@ class FuzzySteeringNode(HfuzzyNode):
         return self.reference is not None
 
     def on_parameters(self, params):
-        updates, preset, reason = self.presets.check_parameters(ENTRY.schema.by_name, params)
+        updates, preset, reason = self.presets.check_parameters(self.entry.schema.by_name, params)
         if reason:
             return accept(False, reason)
         if preset is not None:

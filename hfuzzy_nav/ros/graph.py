@@ -9,7 +9,9 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from hfuzzy_nav.core.config import config_dir
+from hfuzzy_nav.core.presets import PRESET_SCHEMA
 from hfuzzy_nav.core.schema import Param, Schema, flatten
+from sim_plant.robot import ROBOT_SCHEMA
 
 PACKAGE = 'hfuzzy_nav'
 MODES = ('position', 'velocity')
@@ -227,8 +229,6 @@ def every_parameter_name():
     """Every parameter some node of the graph declares, for spotting typos in a
     params file: node schemas, the robot description and the preset keys
     (families as patterns)."""
-    from hfuzzy_nav.core.presets import PRESET_SCHEMA
-    from sim_plant.robot import ROBOT_SCHEMA
     names = {CONTROLLER_PRESET.name, 'use_sim_time'}
     for entry in NODES:
         names.update(entry.schema.names())

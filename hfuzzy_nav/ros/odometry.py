@@ -9,25 +9,22 @@ from hfuzzy_nav.core.dead_reckoning import DeadReckoning
 from hfuzzy_nav.ros.common import HfuzzyNode, finite, run, warn_dropped
 from hfuzzy_nav.ros.conversions import odometry_msg, planar_pose, stamp_to_s
 from hfuzzy_nav.ros.graph import node
-from hfuzzy_nav.ros.parameters import (accept, check_updates, declare, declare_robot,
-                                       refuse_unknown_overrides)
+from hfuzzy_nav.ros.parameters import accept, check_updates, declare_robot
 from hfuzzy_nav.ros.preset_parameters import PresetParameters
 from hfuzzy_nav.ros.qos import CONTROL_QOS
 
-ENTRY = node('odometry')
 
 
 class OdometryNode(HfuzzyNode):
-    node_name = ENTRY.name
+    entry = node('odometry')
 
     def __init__(self):
         super().__init__()
-        p = self.p = declare(self, ENTRY.schema)
-        robot, robot_params = declare_robot(self, ENTRY.robot_keys)
-        presets = PresetParameters(self, ENTRY.preset_sections)
+        p = self.p
+        robot, robot_params = declare_robot(self, self.entry.robot_keys)
+        presets = PresetParameters(self, self.entry.preset_sections)
         preset = presets.preset
-        refuse_unknown_overrides(self)
-        self.params = dict(ENTRY.schema.by_name, **robot_params, **presets.params)
+        self.params = dict(self.entry.schema.by_name, **robot_params, **presets.params)
         self.dead_reckoning = DeadReckoning(robot['wheel_radius_m'], robot['half_track_m'],
                                             preset.odometry_integration, p['initial_x_m'],
                                             p['initial_y_m'], p['initial_theta_rad'])

@@ -1,19 +1,21 @@
 """Schema parameters on an rclpy node: descriptors with their ranges and
 choices, declaration with one-line start-up errors, the checks of a live
 update, and refusing a params-file key that no node declares."""
-import difflib
 import sys
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
 
 from hfuzzy_nav.core.errors import ConfigError, HfuzzyError
-from hfuzzy_nav.core.schema import FROM_FILE, Param, flatten
-from hfuzzy_nav.ros.common import StartupError
+from hfuzzy_nav.core.schema import FROM_FILE, flatten, name_matches, nearest
 from hfuzzy_nav.ros.graph import every_parameter_name
 from sim_plant.robot import ROBOT_SCHEMA, load_robot_dict
 
 ALWAYS_ALLOWED_PREFIXES = ('qos_overrides.',)   # rclpy's own, read at publisher creation
+
+
+class StartupError(HfuzzyError):
+    """A node cannot start: bad parameters or config."""
 
 
 def descriptor(param):
@@ -68,24 +70,21 @@ def refuse_unknown_overrides(node):
     """Stop at start-up when the params files or the command line give this node
     a parameter that no node of the graph declares (ROS would ignore it, and a
     typo would run the robot on a default)."""
-    known = None
     # rclpy keeps the overrides meant for this node (params files, -p) here.
-    for name in sorted(getattr(node, '_parameter_overrides', {})):
-        if node.has_parameter(name) or name.startswith(ALWAYS_ALLOWED_PREFIXES):
-            continue
-        if known is None:
-            known = every_parameter_name()
-            concrete = sorted(k for k in known if '{' not in k) + sorted(
-                n for n in node._parameters)
-        if name in known or _matches_family(name, known):
-            continue
-        close = difflib.get_close_matches(name, concrete, n=1, cutoff=0.6)
-        hint = f'; did you mean {close[0]}?' if close else ''
-        raise StartupError(f'parameter {name}: no node declares it{hint}')
-
-
-def _matches_family(name, known):
-    return any(Param(k, 'string', '', '').matches(name) for k in known if '{' in k)
+    given = [n for n in sorted(node._parameter_overrides)
+             if not node.has_parameter(n) and not n.startswith(ALWAYS_ALLOWED_PREFIXES)]
+    if not given:
+        return
+    known = every_parameter_name()
+    mine = node.entry.preset_sections
+    for name in given:
+        if any(name == s or name.startswith(s + '.') for s in mine):
+            # Only this node declares its preset sections: a key there it lacks
+            # (a term the preset does not define, say) is wrong for every node.
+            raise StartupError(f'parameter {name}: not a key of the preset'
+                               f'{nearest(name, node._parameters)}')
+        if not any(name_matches(k, name) for k in known):
+            raise StartupError(f'parameter {name}: no node declares it{nearest(name, known)}')
 
 
 def check_updates(params_by_name, params):

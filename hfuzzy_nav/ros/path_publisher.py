@@ -7,22 +7,19 @@ from nav_msgs.msg import Path
 from hfuzzy_nav.core.errors import HfuzzyError
 from hfuzzy_nav.core.reference import SampledReference
 from hfuzzy_nav.core.scenarios import load_scenario
-from hfuzzy_nav.ros.common import HfuzzyNode, StartupError, run
+from hfuzzy_nav.ros.common import HfuzzyNode, run
 from hfuzzy_nav.ros.conversions import reference_to_path
 from hfuzzy_nav.ros.graph import node
-from hfuzzy_nav.ros.parameters import declare, refuse_unknown_overrides
+from hfuzzy_nav.ros.parameters import StartupError
 from hfuzzy_nav.ros.qos import CONTROL_QOS, LATCHED_QOS
 
-ENTRY = node('path_publisher')
 
 
 class PathPublisherNode(HfuzzyNode):
-    node_name = ENTRY.name
+    entry = node('path_publisher')
 
     def __init__(self):
         super().__init__()
-        self.p = declare(self, ENTRY.schema)
-        refuse_unknown_overrides(self)
         try:
             self.scenario = load_scenario(self.p['scenario'])
         except HfuzzyError as exc:

@@ -14,23 +14,20 @@ from hfuzzy_nav.core.dead_reckoning import WheelRates, body_velocity
 from hfuzzy_nav.ros.common import HfuzzyNode, finite, run, warn_dropped
 from hfuzzy_nav.ros.conversions import stamp_to_s
 from hfuzzy_nav.ros.graph import node
-from hfuzzy_nav.ros.parameters import accept, declare, declare_robot, refuse_unknown_overrides
+from hfuzzy_nav.ros.parameters import accept, declare_robot
 from hfuzzy_nav.ros.preset_parameters import PresetParameters
 from hfuzzy_nav.ros.qos import CONTROL_QOS
 
-ENTRY = node('velocity_controller')
 
 
 class VelocityControllerNode(HfuzzyNode):
-    node_name = ENTRY.name
+    entry = node('velocity_controller')
 
     def __init__(self):
         super().__init__()
-        self.p = declare(self, ENTRY.schema)
-        self.robot, robot_params = declare_robot(self, ENTRY.robot_keys)
-        self.presets = PresetParameters(self, ENTRY.preset_sections)
-        refuse_unknown_overrides(self)
-        self.params = dict(ENTRY.schema.by_name, **robot_params)
+        self.robot, robot_params = declare_robot(self, self.entry.robot_keys)
+        self.presets = PresetParameters(self, self.entry.preset_sections)
+        self.params = dict(self.entry.schema.by_name, **robot_params)
         self.controller = self.make_controller(self.presets.preset)
         self.command = (0.0, 0.0)
         self.command_time_s = None       # node clock (sim time when used)

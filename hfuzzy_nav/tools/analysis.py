@@ -7,7 +7,7 @@ import numpy as np
 from hfuzzy_nav.tools.bag import BagError, BagReader, decode
 from hfuzzy_nav.core.metrics import tracking_metrics
 from hfuzzy_nav.core.reference import SampledReference
-from hfuzzy_nav.ros.conversions import path_to_reference
+from hfuzzy_nav.ros.conversions import path_to_reference, quaternion_to_yaw
 
 
 @dataclass
@@ -21,17 +21,13 @@ class RunData:
     volts: np.ndarray              # t, left_V, right_V
 
 
-def _yaw(q):
-    return np.arctan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z))
-
-
 def _odometry_rows(reader, topic):
     rows = []
     for m in reader.messages([topic]):
         msg = decode(m)
         p, tw = msg.pose.pose, msg.twist.twist
         rows.append((msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9, p.position.x,
-                     p.position.y, _yaw(p.orientation), tw.linear.x, tw.angular.z))
+                     p.position.y, quaternion_to_yaw(p.orientation), tw.linear.x, tw.angular.z))
     return np.array(rows).reshape(-1, 6)
 
 

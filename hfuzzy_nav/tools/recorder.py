@@ -6,22 +6,20 @@ import sys
 
 from rclpy.clock import Clock, ClockType
 
-from hfuzzy_nav.ros.common import HfuzzyNode, StartupError, message_class, run
+from hfuzzy_nav.ros.common import HfuzzyNode, message_class, run
 from hfuzzy_nav.ros.graph import node
-from hfuzzy_nav.ros.parameters import declare, refuse_unknown_overrides
+from hfuzzy_nav.ros.parameters import StartupError, refuse_unknown_overrides
 from hfuzzy_nav.tools.bag import BagError, BagWriter
 from hfuzzy_nav.tools.bag_qos import profile_to_dict, request_for_offers
 
-ENTRY = node('recorder')
 
 
 class RecorderNode(HfuzzyNode):
-    node_name = ENTRY.name
+    entry = node('recorder')
 
     def __init__(self):
         super().__init__()
-        self.p = declare(self, ENTRY.schema)
-        refuse_unknown_overrides(self)
+        refuse_unknown_overrides(self)  # before the bag directory is created
         try:
             self.writer = BagWriter(self.p['output'])
         except (BagError, OSError) as exc:

@@ -119,7 +119,7 @@ def run_closed_loop(scenario, preset, robot, plant_robot=None):
     return RunResult(LOG_COLUMNS, log, metrics, sampled)
 
 
-def run(inputs):
+def simulate(inputs):
     """run_closed_loop of loaded RunInputs."""
     return run_closed_loop(inputs.scenario, inputs.preset, inputs.robot, inputs.plant)
 
