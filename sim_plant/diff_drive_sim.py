@@ -6,10 +6,15 @@ chosen real-time factor.
 Each tick first advances the plant over the last period with the newest
 voltages (the reply to the previous tick's encoders), then publishes: with
 a reply inside the tick, the loop has the in-process simulator's timing.
+Voltages older than command_timeout_s (simulated time) are replaced by 0 V,
+as a motor driver's watchdog would: a dead controller cannot leave the
+motors running. /diagnostics reports the achieved real-time factor and the
+control cycle's latency, and warns when the graph falls behind.
 """
 import json
 import time
 
+from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -18,9 +23,9 @@ from std_msgs.msg import Float64MultiArray
 
 from hfuzzy_nav.core.dead_reckoning import WheelRates
 from hfuzzy_nav.core.errors import HfuzzyError
-from hfuzzy_nav.ros.common import HfuzzyNode, finite, run, warn_dropped
+from hfuzzy_nav.ros.common import HfuzzyNode, run, within
 from hfuzzy_nav.ros.conversions import odometry_msg, s_to_stamp, stamp_to_s
-from hfuzzy_nav.ros.graph import node
+from hfuzzy_nav.ros.graph import OVERLOAD_RATIO, node
 from hfuzzy_nav.ros.parameters import StartupError, declare_robot
 from hfuzzy_nav.ros.qos import CLOCK_QOS, CONTROL_QOS
 from sim_plant.dynamics import DiffDrivePlant, PlantState
@@ -51,7 +56,11 @@ class DiffDriveSimNode(HfuzzyNode):
         self.encoders = Encoders(self.robot)
         self.rates = WheelRates()
         self.volts = (0.0, 0.0)
+        self.volts_sim_s = 0.0           # simulated time of the newest wheel_voltages
+        self.stale = False
+        self.command_timeouts = 0
         self.sim_time_s = 0.0
+        self._window = (time.monotonic(), 0.0, 0)   # wall, sim time, latencies seen: last report
         self.last_stamp_s = None
         self.published_wall = None       # when the latest joint_states left, steady clock
         self.replied = True
@@ -69,10 +78,11 @@ class DiffDriveSimNode(HfuzzyNode):
         self.publish_state()
 
     def on_volts(self, msg):
-        if len(msg.data) != 2 or not finite(*msg.data):
-            warn_dropped(self, 'wheel_voltages (need 2 finite values)')
+        if len(msg.data) != 2 or not within(self.robot.supply_voltage_V, *msg.data):
+            self.drop('wheel_voltages', 'need 2 finite values within the supply')
             return
         self.volts = (msg.data[0], msg.data[1])
+        self.volts_sim_s = self.sim_time_s
         if not self.replied and self.published_wall is not None:
             self.latencies_s.append(time.monotonic() - self.published_wall)
             self.replied = True
@@ -80,8 +90,14 @@ class DiffDriveSimNode(HfuzzyNode):
     def on_tick(self):
         if not self.replied:
             self.late_replies += 1
+        stale = self.sim_time_s - self.volts_sim_s > self.p['command_timeout_s']
+        if stale and not self.stale:
+            self.command_timeouts += 1
+            self.get_logger().warning('wheel_voltages stale: motors at 0 V')
+        self.stale = stale
+        volts = (0.0, 0.0) if stale else self.volts   # what a motor driver's watchdog does
         for _ in range(self.substeps):
-            self.plant.step(*self.volts)
+            self.plant.step(*volts)
         self.sim_time_s = (self.ticks + 1) * self.p['publish_period_s']
         self.ticks += 1
         self.publish_state()
@@ -117,6 +133,29 @@ class DiffDriveSimNode(HfuzzyNode):
         self.published_wall = now
         self.replied = False
         self.js_pub.publish(js)
+
+    def diagnostic_values(self):
+        """Real-time factor and loop latency over the last report period."""
+        wall0, sim0, n0 = self._window
+        wall = time.monotonic()
+        self._window = (wall, self.sim_time_s, len(self.latencies_s))
+        rtf = (self.sim_time_s - sim0) / (wall - wall0) if wall > wall0 else 0.0
+        recent = sorted(self.latencies_s[n0:])
+        p99_ms = recent[min(len(recent) - 1, int(0.99 * len(recent)))] * 1e3 if recent else None
+        values = {'real_time_factor': f'{rtf:.3f}', 'requested_real_time_factor':
+                  self.p['real_time_factor'], 'latency_p99_ms': 'n/a' if p99_ms is None else
+                  f'{p99_ms:.2f}', 'command_timeouts': self.command_timeouts}
+        problems = []
+        if self.stale:
+            problems.append('wheel_voltages stale: motors at 0 V')
+        if self.ticks and rtf < OVERLOAD_RATIO * self.p['real_time_factor']:
+            problems.append(f"falling behind: real-time factor {rtf:.2f} of "
+                            f"{self.p['real_time_factor']:g} requested")
+        if p99_ms is not None and p99_ms > 0.5e3 * self.p['publish_period_s']:
+            problems.append(f'control cycle p99 {p99_ms:.1f} ms: over half the period')
+        if problems:
+            return DiagnosticStatus.WARN, '; '.join(problems), values
+        return DiagnosticStatus.OK, 'running', values
 
     def stats(self):
         lat = sorted(self.latencies_s)

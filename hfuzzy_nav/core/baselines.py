@@ -104,6 +104,7 @@ class PIWheelController:
         self.supply_V = supply_V
         self.ts = sample_time_s
         self.saturated = False
+        self.resets = 0      # non-finite internal states met (each reset the loops)
         self.reset()
 
     def reset(self):
@@ -130,6 +131,12 @@ class PIWheelController:
             if clipped != u:
                 self.saturated = True
                 integral -= u - clipped  # anti-windup: keep only what fits
-            self.integral_V[k] = integral
+            self.integral_V[k] = -s if integral < -s else s if integral > s else integral
             out.append(clipped)
+        if not (math.isfinite(out[0]) and math.isfinite(out[1])):
+            # Inputs are bounded upstream; should the state still overflow, start again at 0 V.
+            self.reset()
+            self.resets += 1
+            self.saturated = False
+            return 0.0, 0.0
         return out[0], out[1]

@@ -2,6 +2,7 @@
 command-line overrides, and typed look-ups that name the bad key."""
 import copy
 import os
+import re
 from pathlib import Path
 
 import yaml
@@ -10,6 +11,29 @@ from hfuzzy_nav.core.errors import ConfigError
 from hfuzzy_nav.core.schema import Param
 
 PACKAGE = 'hfuzzy_nav'
+MAX_FILE_BYTES = 1024 * 1024   # config, scenario and rule files are a few kB
+
+
+class BoundedLoader(yaml.SafeLoader):
+    """safe_load without aliases (a few lines of them can expand to gigabytes,
+    and no config file here needs one), and with `1e9` read as the number it
+    looks like (YAML 1.1 wants `1.0e+9`)."""
+
+    def compose_node(self, parent, index):
+        if self.check_event(yaml.AliasEvent):
+            event = self.peek_event()
+            raise yaml.YAMLError(f'aliases are not allowed (line {event.start_mark.line + 1})')
+        return super().compose_node(parent, index)
+
+
+BoundedLoader.add_implicit_resolver(
+    'tag:yaml.org,2002:float', re.compile(r'^[-+]?[0-9][0-9_]*(\.[0-9_]*)?[eE][-+]?[0-9]+$'),
+    list('-+0123456789'))
+
+
+def parse_yaml(text):
+    """yaml.safe_load with BoundedLoader: the one way this package reads YAML."""
+    return yaml.load(text, Loader=BoundedLoader)  # noqa: S506 - a SafeLoader subclass
 
 
 def config_dir():
@@ -32,17 +56,22 @@ def load_yaml(path):
     """A YAML mapping from `path`, or a ConfigError saying why not."""
     path = Path(path)
     try:
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise ConfigError(path, 'file', f'{size} bytes: larger than {MAX_FILE_BYTES} bytes')
         text = path.read_text()
     except FileNotFoundError:
         raise ConfigError(path, 'file', 'not found') from None
+    except UnicodeDecodeError:
+        raise ConfigError(path, 'file', 'not text (not UTF-8)') from None
     except OSError as exc:
         raise ConfigError(path, 'file', f'cannot be read: {exc.strerror}') from None
     try:
-        data = yaml.safe_load(text)
+        data = parse_yaml(text)
     except yaml.YAMLError as exc:
         mark = getattr(exc, 'problem_mark', None)
         where = f' at line {mark.line + 1}' if mark else ''
-        problem = getattr(exc, 'problem', None) or 'invalid YAML'
+        problem = getattr(exc, 'problem', None) or str(exc) or 'invalid YAML'
         raise ConfigError(path, 'file', f'malformed YAML{where}: {problem}') from None
     if not isinstance(data, dict):
         raise ConfigError(path, 'file', 'must hold a YAML mapping at top level')
@@ -69,7 +98,7 @@ def parse_assignment(text):
     if not key or any(not part for part in key.split('.')):
         raise ConfigError('--set', text, 'empty key')
     try:
-        value = yaml.safe_load(raw) if raw.strip() else ''
+        value = parse_yaml(raw) if raw.strip() else ''
     except yaml.YAMLError:
         raise ConfigError('--set', key, f'value {raw!r} is not valid YAML') from None
     return key.split('.'), value

@@ -40,6 +40,54 @@ class WheelRates:
         return (left_rad - last[0]) / dt_s, (right_rad - last[1]) / dt_s
 
 
+class EncoderGate:
+    """What to do with each encoder reading, so that one glitch cannot corrupt
+    odometry for good: `use` it, `skip` it (not finite, stamped in the future,
+    not after the previous one, or implying a wheel speed above the bound), or
+    `restart` from it (the first reading, one after a gap longer than
+    `max_gap_s`, or the `restart_after`-th skipped reading in a row: the
+    source was reset). Readings are judged against the last one used."""
+
+    USE, SKIP, RESTART = 'use', 'skip', 'restart'
+
+    def __init__(self, max_wheel_speed_radps, max_gap_s, restart_after=5):
+        self.max_speed = max_wheel_speed_radps
+        self.max_gap_s = max_gap_s
+        self.restart_after = restart_after
+        self.last = None       # (t, left, right) of the last reading used
+        self.skipped = 0
+
+    def check(self, t_s, left_rad, right_rad, now_s=None):
+        """(verdict, dt since the last reading used, reason for a skip or restart)."""
+        verdict, reason, may_restart = self._judge(t_s, left_rad, right_rad, now_s)
+        if verdict == self.SKIP:
+            self.skipped += 1
+            if self.skipped < self.restart_after or not may_restart:
+                return verdict, 0.0, reason
+            verdict, reason = self.RESTART, f'{self.skipped} readings in a row skipped ({reason})'
+        dt = 0.0 if self.last is None or verdict == self.RESTART else t_s - self.last[0]
+        self.last, self.skipped = (t_s, left_rad, right_rad), 0
+        return verdict, dt, reason
+
+    def _judge(self, t, left, right, now):
+        """(verdict, reason, whether a run of such skips may restart from one)."""
+        if not (math.isfinite(left) and math.isfinite(right) and math.isfinite(t)):
+            return self.SKIP, 'NaN or infinite value', False
+        if now is not None and t > now + self.max_gap_s:
+            return self.SKIP, f'stamped {t - now:.3g} s in the future', False
+        if self.last is None:
+            return self.RESTART, '', True
+        dt = t - self.last[0]
+        if dt <= 0.0:
+            return self.SKIP, 'stamp not after the previous reading', True
+        if dt > self.max_gap_s:
+            return self.RESTART, f'{dt:.3g} s since the previous reading', True
+        speed = max(abs(left - self.last[1]), abs(right - self.last[2])) / dt
+        if speed > self.max_speed:
+            return self.SKIP, f'implies a wheel speed of {speed:.3g} rad/s', True
+        return self.USE, '', True
+
+
 class DeadReckoning:
     """Pose from successive encoder angles.
 

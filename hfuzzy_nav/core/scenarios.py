@@ -8,6 +8,14 @@ from hfuzzy_nav.core.errors import ConfigError
 from hfuzzy_nav.core.reference import (PathReference, SegmentPath, TrapezoidSpeed, VelocityProfileReference,
                         arc, line)
 
+# Physical bounds of what a scenario may ask for: checked before anything is
+# sampled, so no file can ask for gigabytes.
+MAX_DURATION_S = 3600.0
+MAX_SPEED_MPS = 5.0
+MAX_RATE_RADPS = 10.0
+MAX_LENGTH_M = 10_000.0
+MAX_SEGMENTS = 10_000
+MAX_PROFILE_POINTS = 100_000
 SCENARIO_KEYS = {'name', 'description', 'mode', 'path', 'speed_mps', 'accel_mps2', 'v_mps',
                  'w_radps', 'initial_pose', 'duration_s', 'plant'}
 
@@ -51,14 +59,19 @@ def load_scenario(name_or_path, overrides=()):
 
 def _profile(sec, key):
     raw = sec.raw(key)
-    if not isinstance(raw, list) or len(raw) < 2:
-        raise ConfigError(sec.source, sec.key(key), 'must be a list of at least two [t_s, value] points')
+    if not isinstance(raw, list) or not 2 <= len(raw) <= MAX_PROFILE_POINTS:
+        raise ConfigError(sec.source, sec.key(key), 'must be a list of 2 to '
+                          f'{MAX_PROFILE_POINTS} [t_s, value] points')
+    limit = MAX_SPEED_MPS if key == 'v_mps' else MAX_RATE_RADPS
     points = []
     for k, item in enumerate(raw):
         ikey = f'{sec.key(key)}[{k}]'
         if not isinstance(item, list) or len(item) != 2:
             raise ConfigError(sec.source, ikey, f'must be [t_s, value], got {item!r}')
         t, value = (finite_number(sec.source, ikey, v) for v in item)
+        if not 0.0 <= t <= MAX_DURATION_S or abs(value) > limit:
+            raise ConfigError(sec.source, ikey, f'[{t}, {value}] out of range: t_s in '
+                              f'[0, {MAX_DURATION_S:g}], |value| <= {limit:g}')
         if points and t <= points[-1][0]:
             raise ConfigError(sec.source, ikey, f'times must increase strictly ({t} after {points[-1][0]})')
         points.append((t, value))
@@ -69,8 +82,8 @@ def _profile(sec, key):
 
 def _segments(sec):
     raw = sec.raw('path')
-    if not isinstance(raw, list) or not raw:
-        raise ConfigError(sec.source, 'path', 'must be a non-empty list of segments')
+    if not isinstance(raw, list) or not 1 <= len(raw) <= MAX_SEGMENTS:
+        raise ConfigError(sec.source, 'path', f'must be a list of 1 to {MAX_SEGMENTS} segments')
     segments = []
     for k, item in enumerate(raw):
         key = f'path[{k}]'
@@ -80,11 +93,12 @@ def _segments(sec):
         body_sec = Section(body or {}, sec.source, f'{key}.{kind}.')
         if kind == 'line':
             body_sec.check_known({'length_m'})
-            segments.append(line(body_sec.positive('length_m')))
+            segments.append(line(body_sec.number('length_m', low=0.0, low_open=True,
+                                                 high=MAX_LENGTH_M)))
         elif kind == 'arc':
             body_sec.check_known({'radius_m', 'angle_rad'})
-            radius = body_sec.positive('radius_m')
-            angle = body_sec.number('angle_rad')
+            radius = body_sec.number('radius_m', low=0.0, low_open=True, high=MAX_LENGTH_M)
+            angle = body_sec.number('angle_rad', low=-100.0, high=100.0)
             if angle == 0.0:
                 raise ConfigError(sec.source, f'{key}.arc.angle_rad', 'must not be 0')
             segments.append(arc(radius, angle))
@@ -103,8 +117,11 @@ def scenario_from_dict(data, source):
             if bad in data:
                 raise ConfigError(source, bad, 'belongs to velocity mode (mode: velocity)')
         path = SegmentPath(_segments(sec))
-        speed = TrapezoidSpeed(path.length_m, sec.positive('speed_mps'),
-                               sec.positive('accel_mps2', 0.5))
+        if path.length_m > MAX_LENGTH_M:
+            raise ConfigError(source, 'path', f'{path.length_m:.0f} m long: at most {MAX_LENGTH_M:g} m')
+        speed = TrapezoidSpeed(path.length_m,
+                               sec.number('speed_mps', low=0.0, low_open=True, high=MAX_SPEED_MPS),
+                               sec.number('accel_mps2', 0.5, low=0.0, low_open=True, high=10.0))
         reference = PathReference(path, speed)
     else:
         for bad in ('path', 'speed_mps'):
@@ -113,8 +130,13 @@ def scenario_from_dict(data, source):
         reference = VelocityProfileReference(_profile(sec, 'v_mps'), _profile(sec, 'w_radps'))
     pose = sec.optional_section('initial_pose')
     pose.check_known({'x_m', 'y_m', 'theta_rad'})
-    initial = (pose.number('x_m', 0.0), pose.number('y_m', 0.0), pose.number('theta_rad', 0.0))
-    duration = sec.number('duration_s', reference.end_time_s + 3.0, low=0.0, low_open=True)
+    initial = (pose.number('x_m', 0.0, low=-1e6, high=1e6), pose.number('y_m', 0.0, low=-1e6, high=1e6),
+               pose.number('theta_rad', 0.0, low=-10.0, high=10.0))
+    if reference.end_time_s > MAX_DURATION_S:
+        raise ConfigError(source, 'path' if mode == 'position' else 'v_mps',
+                          f'the reference lasts {reference.end_time_s:.0f} s: at most {MAX_DURATION_S:g} s')
+    duration = sec.number('duration_s', min(reference.end_time_s + 3.0, MAX_DURATION_S),
+                          low=0.0, low_open=True, high=MAX_DURATION_S)
     plant = sec.raw('plant', {}) or {}
     if not isinstance(plant, dict):
         raise ConfigError(source, 'plant', 'must be a mapping of robot.yaml keys')

@@ -13,12 +13,14 @@ class VelocityLoop:
     """
 
     def __init__(self, system, feedforward_gain, output_scale_V, error_scale,
-                 error_change_scale, integral_gain=0.0, sample_time_s=0.01):
+                 error_change_scale, integral_gain=0.0, sample_time_s=0.01,
+                 integral_limit_V=math.inf):
         self.system = system
         self.k, self.c = feedforward_gain, output_scale_V
         self.inv_e, self.inv_de = 1.0 / error_scale, 1.0 / error_change_scale
         self.ki = integral_gain
         self.ts = sample_time_s
+        self.integral_limit_V = integral_limit_V   # a bounded state: no windup past the supply
         self.reset()
 
     def reset(self):
@@ -39,7 +41,9 @@ class VelocityLoop:
         en, den = e * self.inv_e, de * self.inv_de
         f = self.system.evaluate(math.atan2(den, en), math.hypot(en, den))[0]
         if self.ki:
-            self.integral_V += self.ki * e * self.ts
+            lim = self.integral_limit_V
+            i = self.integral_V + self.ki * e * self.ts
+            self.integral_V = -lim if i < -lim else lim if i > lim else i
         return self.k * desired + self.c * f + self.integral_V
 
     def unwind(self, excess_V):
@@ -62,6 +66,9 @@ class VelocityController:
         self.linear, self.angular = linear, angular
         self.supply_V = supply_V
         self.saturated = False
+        self.resets = 0      # non-finite internal states met (each reset the loops)
+        for loop in (linear, angular):
+            loop.integral_limit_V = supply_V
 
     def reset(self):
         self.linear.reset()
@@ -78,6 +85,12 @@ class VelocityController:
         u_v = self.linear.step(v_d, v)
         u_w = self.angular.step(w_d, w)
         left, right = u_v - u_w, u_v + u_w
+        if not (math.isfinite(left) and math.isfinite(right)):
+            # Inputs are bounded upstream; should the state still overflow, start again at 0 V.
+            self.reset()
+            self.resets += 1
+            self.saturated = False
+            return 0.0, 0.0
         s = self.supply_V
         left_c = -s if left < -s else s if left > s else left
         right_c = -s if right < -s else s if right > s else right

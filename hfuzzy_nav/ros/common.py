@@ -1,24 +1,108 @@
-"""What every hfuzzy_nav node process shares: a base class, dropping
-non-finite inputs, and a main() that starts, spins and stops cleanly."""
+"""What every hfuzzy_nav node process shares: a base class (its parameters,
+callbacks that cannot kill the spin, counted drops, /diagnostics at 1 Hz),
+bounds on what arrives, and a main() that starts, spins and stops cleanly."""
 import math
+import os
 import sys
+import traceback
 
 import rclpy
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from hfuzzy_nav.ros.graph import PARENT_PID_ENV
 from hfuzzy_nav.ros.parameters import StartupError, declare, refuse_unknown_overrides
+from hfuzzy_nav.ros.qos import CONTROL_QOS
+
+DIAGNOSTICS_PERIOD_S = 1.0
+PARENT_CHECK_PERIOD_S = 0.5
 
 
-class HfuzzyNode(Node):
+def guarded(node, callback, what):
+    """`callback` that logs (throttled) and counts an exception instead of
+    raising it into the executor, which would end the spin and the node."""
+    def call(*args):
+        try:
+            return callback(*args)
+        except Exception as exc:  # noqa: BLE001 - one bad message must not stop the robot
+            node.callback_errors += 1
+            node.get_logger().error(f'{what} callback failed: {type(exc).__name__}: {exc} '
+                                    f'({traceback.extract_tb(exc.__traceback__)[-1].name})',
+                                    throttle_duration_sec=1.0)
+    return call
+
+
+class GuardedNode(Node):
+    """A node whose subscription and timer callbacks are guarded()."""
+
+    def __init__(self, name, **kwargs):
+        self.callback_errors = 0      # before Node.__init__, which subscribes /clock
+        super().__init__(name, **kwargs)
+
+    def create_subscription(self, msg_type, topic, callback, qos_profile, **kwargs):
+        return super().create_subscription(msg_type, topic, guarded(self, callback, topic),
+                                           qos_profile, **kwargs)
+
+    def create_timer(self, period_s, callback, **kwargs):
+        return super().create_timer(period_s, guarded(self, callback, 'timer'), **kwargs)
+
+
+class HfuzzyNode(GuardedNode):
     """A node of this package, described by `entry` (a ros.graph.NodeEntry):
-    its name, and its own parameters, declared here into `self.p`."""
+    its name, and its own parameters, declared here into `self.p`. Inputs it
+    drops are counted by reason and reported on /diagnostics with what
+    `diagnostic_values()` adds."""
 
     entry = None
 
     def __init__(self):
         super().__init__(self.entry.name)
         self.p = declare(self, self.entry.schema)
+        self.dropped = {}           # what -> count
+        self._reported = {}
+        self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', CONTROL_QOS)
+        self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        parent = os.environ.get(PARENT_PID_ENV)
+        if parent and parent.isdigit():
+            self.parent_pid = int(parent)
+            self.create_timer(PARENT_CHECK_PERIOD_S, self.check_parent,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def check_parent(self):
+        """Stop when the launcher that started this node is gone (killed with SIGKILL)."""
+        if os.getppid() != self.parent_pid:
+            self.get_logger().error('the launcher is gone: stopping')
+            self.context.try_shutdown()
+
+    def drop(self, what, why='NaN or infinite value'):
+        """Count a dropped input and warn (at most once a second)."""
+        self.dropped[what] = self.dropped.get(what, 0) + 1
+        self.get_logger().warning(f'dropped {what}: {why}', throttle_duration_sec=1.0)
+
+    def diagnostic_values(self):
+        """(level, message, {key: value}) this node adds; level 0 OK, 1 WARN, 2 ERROR."""
+        return DiagnosticStatus.OK, 'running', {}
+
+    def publish_diagnostics(self):
+        level, message, values = self.diagnostic_values()
+        counts = dict(self.dropped, callback_errors=self.callback_errors)
+        fresh = {k: n - self._reported.get(k, 0) for k, n in counts.items() if n > self._reported.get(k, 0)}
+        self._reported = counts
+        if fresh and level < DiagnosticStatus.WARN:
+            level = DiagnosticStatus.WARN
+            message = 'dropped or failed in the last second: ' + ', '.join(
+                f'{k} {n}' for k, n in sorted(fresh.items()))
+        status = DiagnosticStatus(level=bytes([level]), name=self.get_fully_qualified_name(),
+                                  message=message, hardware_id=self.entry.name)
+        status.values = [KeyValue(key=str(k), value=str(v)) for k, v in
+                         {**values, **{f'dropped {k}': n for k, n in self.dropped.items()},
+                          'callback_errors': self.callback_errors}.items()]
+        msg = DiagnosticArray(status=[status])
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.diagnostics_pub.publish(msg)
 
     def on_shutdown(self):
         """Called once after spinning stops (finalise files, print summaries)."""
@@ -35,18 +119,26 @@ def finite(*values):
     return all(math.isfinite(v) for v in values)
 
 
-def warn_dropped(node, what):
-    node.get_logger().warning(f'dropped {what}: NaN or infinite value', throttle_duration_sec=1.0)
+def within(limit, *values):
+    """Every value finite and no larger than `limit` in magnitude."""
+    return all(-limit <= v <= limit for v in values)   # NaN fails both comparisons
 
 
 def run(node_class, args=None):
     """Create the node, spin until Ctrl-C or SIGTERM, shut down cleanly.
 
     Once the node has declared everything, a parameter it was given that no
-    node declares stops it. A StartupError prints one line and exits with
-    status 2.
+    node declares stops it. A StartupError (or a params file rcl cannot
+    parse) prints one line and exits with status 2.
     """
-    rclpy.init(args=args)
+    name = node_class.entry.name
+    try:
+        rclpy.init(args=args)
+    except Exception as exc:  # noqa: BLE001 - rcl's parse errors come as several types
+        text = str(exc).strip().splitlines()
+        print(f'[{name}] error: bad --ros-args: {text[0] if text else type(exc).__name__}',
+              file=sys.stderr)
+        return 2
     node = None
     code = 0
     try:
@@ -54,15 +146,16 @@ def run(node_class, args=None):
         refuse_unknown_overrides(node)
         rclpy.spin(node)
     except StartupError as exc:
-        print(f'[{node_class.entry.name}] error: {exc}', file=sys.stderr)
+        print(f'[{name}] error: {exc}', file=sys.stderr)
         code = 2
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:
+    except RuntimeError as exc:
         # A SIGINT that lands while rclpy converts a message surfaces as a
         # RuntimeError from pybind11 after the signal handler shut the context down.
         if rclpy.ok():
             raise
+        print(f'[{name}] shutdown interrupted rclpy ({exc}); stopped cleanly', file=sys.stderr)
     finally:
         if node is not None:
             node.on_shutdown()

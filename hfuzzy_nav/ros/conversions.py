@@ -6,6 +6,10 @@ from geometry_msgs.msg import PoseStamped, Quaternion
 from nav_msgs.msg import Odometry, Path
 
 from hfuzzy_nav.core.reference import SampledReference
+from hfuzzy_nav.core.scenarios import MAX_DURATION_S
+
+MAX_COORDINATE_M = 1e6      # poses (paths, odometry, corrections) beyond this are refused
+MAX_PATH_POSES = 100_000
 
 
 def stamp_to_s(stamp):
@@ -55,18 +59,21 @@ def path_to_reference(msg):
     Raises ValueError for a path the steering cannot follow (fewer than two
     poses, times not increasing, non-finite values).
     """
-    if len(msg.poses) < 2:
-        raise ValueError(f'a reference path needs at least two poses, got {len(msg.poses)}')
+    if not 2 <= len(msg.poses) <= MAX_PATH_POSES:
+        raise ValueError(f'a reference path needs 2 to {MAX_PATH_POSES} poses, got {len(msg.poses)}')
     t = [stamp_to_s(p.header.stamp) for p in msg.poses]
     xs = [p.pose.position.x for p in msg.poses]
     ys = [p.pose.position.y for p in msg.poses]
     th = [quaternion_to_yaw(p.pose.orientation) for p in msg.poses]
-    if not all(math.isfinite(v) for v in xs + ys + th):
-        raise ValueError('reference path has NaN or infinite coordinates')
+    if not all(math.isfinite(v) for v in th) or not all(
+            -MAX_COORDINATE_M <= v <= MAX_COORDINATE_M for v in xs + ys):
+        raise ValueError('reference path has NaN, infinite or out-of-range (> 1e6 m) coordinates')
     t0 = t[0]
     rel = [ti - t0 for ti in t]
     if any(b <= a for a, b in zip(rel, rel[1:])):
         raise ValueError('reference path pose stamps must increase strictly')
+    if rel[-1] > MAX_DURATION_S:
+        raise ValueError(f'reference path lasts {rel[-1]:.0f} s: at most {MAX_DURATION_S:g} s')
     return SampledReference(rel, xs, ys, th), t0
 
 

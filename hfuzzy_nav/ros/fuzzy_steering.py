@@ -10,8 +10,8 @@ when odometry stops (the velocity controller then times out to 0 V)."""
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry, Path
 
-from hfuzzy_nav.ros.common import HfuzzyNode, finite, run, warn_dropped
-from hfuzzy_nav.ros.conversions import path_to_reference, planar_pose, stamp_to_s
+from hfuzzy_nav.ros.common import HfuzzyNode, run, within
+from hfuzzy_nav.ros.conversions import MAX_COORDINATE_M, path_to_reference, planar_pose, stamp_to_s
 from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.parameters import accept
 from hfuzzy_nav.ros.preset_parameters import PresetParameters
@@ -63,9 +63,13 @@ class FuzzySteeringNode(HfuzzyNode):
                 self.finish()
             return
         try:
+            if msg.header.frame_id != self.p['frame_id']:
+                raise ValueError(f"frame {msg.header.frame_id!r} is not the odometry frame "
+                                 f"{self.p['frame_id']!r} (no transform is applied)")
             reference, start_s = path_to_reference(msg)
         except ValueError as exc:
             self.get_logger().error(f'reference path refused: {exc}')
+            self.drop('reference_path', str(exc))
             return
         self.steering.set_reference(reference)
         self.reference, self.start_s = reference, start_s
@@ -74,8 +78,11 @@ class FuzzySteeringNode(HfuzzyNode):
 
     def on_odom(self, msg):
         pose = planar_pose(msg.pose.pose)
-        if pose is None:
-            warn_dropped(self, 'odom')
+        if pose is None or not within(MAX_COORDINATE_M, *pose[:2]):
+            self.drop('odom', 'pose not finite or beyond 1e6 m')
+            return
+        if msg.header.frame_id and msg.header.frame_id != self.p['frame_id']:
+            self.drop('odom', f"frame {msg.header.frame_id!r} is not {self.p['frame_id']!r}")
             return
         self.pose = pose
         t = stamp_to_s(msg.header.stamp)
@@ -88,8 +95,9 @@ class FuzzySteeringNode(HfuzzyNode):
     def on_cmd_in(self, msg):
         if self.p['mode'] != 'velocity':
             return
-        if not finite(msg.linear.x, msg.angular.z):
-            warn_dropped(self, 'cmd_vel_in')
+        if not (within(self.p['max_speed_mps'], msg.linear.x)
+                and within(self.p['max_rate_radps'], msg.angular.z)):
+            self.drop('cmd_vel_in', 'not finite or beyond max_speed_mps/max_rate_radps')
             return
         self.pub.publish(msg)
 
@@ -111,8 +119,10 @@ class FuzzySteeringNode(HfuzzyNode):
             return
         rx, ry, rth, rv, rw = self.reference.at(t)
         v, w = self.steering.command(*self.pose, rx, ry, rth, rv, rw)
+        vmax, wmax = self.p['max_speed_mps'], self.p['max_rate_radps']
         cmd = Twist()
-        cmd.linear.x, cmd.angular.z = float(v), float(w)
+        cmd.linear.x = float(min(vmax, max(-vmax, v)))
+        cmd.angular.z = float(min(wmax, max(-wmax, w)))
         self.pub.publish(cmd)
 
 

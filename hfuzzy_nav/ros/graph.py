@@ -5,6 +5,7 @@ depend on the scenario and the preset, remaps under a namespace).
 `hfuzzy-nav launch` and `launch/sim.launch.py` are both built from
 `plan()`. Plain data: no rclpy here, so the launch file, the README's
 tables and the tests read it without a ROS graph."""
+import re
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
@@ -15,6 +16,8 @@ from sim_plant.robot import ROBOT_SCHEMA
 
 PACKAGE = 'hfuzzy_nav'
 MODES = ('position', 'velocity')
+OVERLOAD_RATIO = 0.9   # achieved below this share of the requested real-time factor: behind
+PARENT_PID_ENV = 'HFUZZY_NAV_PARENT_PID'   # set by a launcher: its nodes stop when it is gone
 GRAPH_TOPICS = ['joint_states', 'ground_truth/odom', 'odom', 'cmd_vel', 'cmd_vel_in',
                 'wheel_voltages', 'reference_path', '/clock']
 JOINT_NAMES = (
@@ -22,6 +25,14 @@ JOINT_NAMES = (
           default='left_wheel_joint', read_only=True),
     Param('right_joint', 'string', '', 'JointState name of the right wheel',
           default='right_wheel_joint', read_only=True),
+)
+MAX_WHEEL_SPEED = Param('max_wheel_speed_radps', 'double', 'rad/s', 'encoder readings implying a '
+                        'faster wheel are dropped as glitches', default=200.0, low=1.0, high=1e4)
+COMMAND_LIMITS = (
+    Param('max_speed_mps', 'double', 'm/s', 'commands asking for a faster |v| are dropped',
+          default=3.0, low=0.01, high=20.0),
+    Param('max_rate_radps', 'double', 'rad/s', 'commands asking for a faster |w| are dropped',
+          default=6.0, low=0.01, high=50.0),
 )
 CONTROLLER_PRESET = Param('controller_preset', 'string', '',
                           'controller preset: paper, enhanced, kanayama, pure_pursuit or a path '
@@ -74,6 +85,9 @@ NODES = (
                   *_pose('plant'),
                   Param('stats_file', 'string', '', 'write loop timing statistics (JSON) here at '
                         'shutdown; empty: none', default='', read_only=True),
+                  Param('command_timeout_s', 'double', 's', 'wheel_voltages older than this '
+                        '(simulated time) are stale: the motors get 0 V', default=0.2, low=0.01,
+                        high=10.0),
               ]), robot_keys=('*',), sim_time=False),
     NodeEntry('odometry', 'hfuzzy_nav.ros.odometry',
               'dead reckoning: joint_states, pose_correction in; odom out',
@@ -83,6 +97,13 @@ NODES = (
                   *_pose('odometry'),
                   Param('correction_gain', 'double', '', 'weight of a pose_correction: 1 replaces '
                         'the estimate', default=1.0, low=1e-3, high=1.0),
+                  MAX_WHEEL_SPEED,
+                  Param('max_gap_s', 'double', 's', 'readings further apart restart the '
+                        'integration; stamps this far in the future are dropped', default=1.0,
+                        low=0.01, high=60.0),
+                  Param('restart_after', 'integer', '', 'after this many dropped readings in a '
+                        'row, restart from the next (the encoders were reset)', default=5, low=1,
+                        high=1000),
                   Param('pose_variance', 'double_array', 'm^2, rad^2', 'diagonal of the pose '
                         'covariance (x, y, z, roll, pitch, yaw)',
                         default=[1e-3, 1e-3, 1e6, 1e6, 1e6, 1e-3], low=0.0, high=1e12, length=6),
@@ -99,6 +120,8 @@ NODES = (
                         'get 0 V', default=0.5, low=0.01, high=60.0),
                   Param('encoder_timeout_s', 'double', 's', 'no joint_states for this long (wall '
                         'clock): 0 V', default=0.1, low=0.01, high=60.0),
+                  *COMMAND_LIMITS,
+                  MAX_WHEEL_SPEED,
                   *JOINT_NAMES,
               ]), robot_keys=('wheel_radius_m', 'half_track_m', 'supply_voltage_V'),
               preset_sections=('sample_time_s', 'velocity_loops')),
@@ -109,6 +132,9 @@ NODES = (
                         'cmd_vel_in', default='position', choices=MODES),
                   Param('done_after_s', 'double', 's', 'a path is done this long after its last '
                         'pose stamp', default=2.0, low=0.0, high=600.0),
+                  Param('frame_id', 'string', '', 'the odometry frame: paths and odometry in '
+                        'another frame are refused', default='odom', read_only=True),
+                  *COMMAND_LIMITS,
               ]), preset_sections=('sample_time_s', 'steering')),
     NodeEntry('path_publisher', 'hfuzzy_nav.ros.path_publisher',
               "a scenario's reference on reference_path (and its profile on cmd_vel_in)",
@@ -189,8 +215,15 @@ class LaunchedNode:
     phase: str = 'graph'              # graph, recorder or path: the order the launcher starts them
 
 
+_NAMESPACE_TOKEN = re.compile(r'[A-Za-z_][A-Za-z0-9_]*')
+
+
 def normalise_namespace(namespace):
+    """'/robot1' from 'robot1', '/robot1/' or '/robot1'; ValueError for a name ROS refuses."""
     ns = namespace.strip('/')
+    if ns and not all(_NAMESPACE_TOKEN.fullmatch(t) for t in ns.split('/')):
+        raise ValueError(f'namespace {namespace!r}: use letters, digits and _ in /-separated '
+                         'tokens that do not start with a digit')
     return '/' + ns if ns else ''
 
 

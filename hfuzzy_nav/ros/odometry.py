@@ -5,9 +5,9 @@ from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
-from hfuzzy_nav.core.dead_reckoning import DeadReckoning
-from hfuzzy_nav.ros.common import HfuzzyNode, finite, run, warn_dropped
-from hfuzzy_nav.ros.conversions import odometry_msg, planar_pose, stamp_to_s
+from hfuzzy_nav.core.dead_reckoning import DeadReckoning, EncoderGate
+from hfuzzy_nav.ros.common import HfuzzyNode, run, within
+from hfuzzy_nav.ros.conversions import MAX_COORDINATE_M, odometry_msg, planar_pose, stamp_to_s
 from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.parameters import accept, check_updates, declare_robot
 from hfuzzy_nav.ros.preset_parameters import PresetParameters
@@ -28,7 +28,7 @@ class OdometryNode(HfuzzyNode):
         self.dead_reckoning = DeadReckoning(robot['wheel_radius_m'], robot['half_track_m'],
                                             preset.odometry_integration, p['initial_x_m'],
                                             p['initial_y_m'], p['initial_theta_rad'])
-        self.last_stamp_s = None
+        self.gate = EncoderGate(p['max_wheel_speed_radps'], p['max_gap_s'], p['restart_after'])
         self.pub = self.create_publisher(Odometry, 'odom', CONTROL_QOS)
         self.create_subscription(JointState, 'joint_states', self.on_joints, CONTROL_QOS)
         self.create_subscription(PoseWithCovarianceStamped, 'pose_correction', self.on_correction,
@@ -50,15 +50,17 @@ class OdometryNode(HfuzzyNode):
             self.get_logger().warning('joint_states without both wheel positions',
                                       throttle_duration_sec=1.0)
             return
-        if not finite(left, right):
-            warn_dropped(self, 'joint_states')
+        now = self.get_clock().now().nanoseconds * 1e-9
+        verdict, dt, reason = self.gate.check(stamp_to_s(msg.header.stamp), left, right,
+                                              now if now > 0.0 else None)
+        if verdict == EncoderGate.SKIP:
+            self.drop('joint_states', reason)
             return
-        t = stamp_to_s(msg.header.stamp)
-        dt = 0.0 if self.last_stamp_s is None else t - self.last_stamp_s
-        if self.last_stamp_s is not None and dt <= 0.0:
-            return  # a repeated or out-of-order reading
-        self.last_stamp_s = t
         dr = self.dead_reckoning
+        if verdict == EncoderGate.RESTART:
+            if reason:
+                self.get_logger().warning(f'encoders: restarting the integration ({reason})')
+            dr.rates.reset()
         v, w = dr.update(left, right, dt)
         self.pub.publish(odometry_msg(msg.header.stamp, self.p['frame_id'], self.p['child_frame_id'],
                                       dr.x_m, dr.y_m, dr.theta_rad, v, w,
@@ -66,8 +68,8 @@ class OdometryNode(HfuzzyNode):
 
     def on_correction(self, msg):
         pose = planar_pose(msg.pose.pose)
-        if pose is None:
-            warn_dropped(self, 'pose_correction')
+        if pose is None or not within(MAX_COORDINATE_M, *pose[:2]):
+            self.drop('pose_correction', 'not finite or beyond 1e6 m')
             return
         self.dead_reckoning.correct(*pose, self.p['correction_gain'])
 

@@ -11,7 +11,7 @@ from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from hfuzzy_nav.core.dead_reckoning import WheelRates, body_velocity
-from hfuzzy_nav.ros.common import HfuzzyNode, finite, run, warn_dropped
+from hfuzzy_nav.ros.common import HfuzzyNode, run, within
 from hfuzzy_nav.ros.conversions import stamp_to_s
 from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.parameters import accept, declare_robot
@@ -64,8 +64,10 @@ class VelocityControllerNode(HfuzzyNode):
         return self.get_clock().now().nanoseconds * 1e-9
 
     def on_cmd(self, twist):
-        if not finite(twist.linear.x, twist.angular.z):
-            warn_dropped(self, 'cmd_vel')
+        if not (within(self.p['max_speed_mps'], twist.linear.x)
+                and within(self.p['max_rate_radps'], twist.angular.z)):
+            self.drop('cmd_vel', f'not finite or beyond max_speed_mps/max_rate_radps '
+                                 f'({twist.linear.x:.3g} m/s, {twist.angular.z:.3g} rad/s)')
             return
         self.command = (twist.linear.x, twist.angular.z)
         self.command_time_s = self.now_s()
@@ -87,8 +89,8 @@ class VelocityControllerNode(HfuzzyNode):
             return
         if speeds is None:
             return
-        if not finite(*speeds):
-            warn_dropped(self, 'joint_states')
+        if not within(self.p['max_wheel_speed_radps'], *speeds):
+            self.drop('joint_states', 'wheel speed not finite or beyond max_wheel_speed_radps')
             return
         self.encoder_wall_s = time.monotonic()
         stale = (self.command_time_s is None

@@ -6,19 +6,19 @@ import threading
 import numpy as np
 from geometry_msgs.msg import Twist
 from nav_msgs.msg import Odometry, Path
-from rclpy.node import Node
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
 
 from hfuzzy_nav.core.metrics import tracking_metrics
 from hfuzzy_nav.ros.conversions import path_to_reference, quaternion_to_yaw, stamp_to_s
+from hfuzzy_nav.ros.common import GuardedNode
 from hfuzzy_nav.ros.qos import CONTROL_QOS, LATCHED_QOS
 
 COUNTED = {'joint_states': JointState, 'wheel_voltages': Float64MultiArray, 'cmd_vel': Twist,
            'odom': Odometry}
 
 
-class RunMonitor(Node):
+class RunMonitor(GuardedNode):
     def __init__(self, context):
         super().__init__('launch_monitor', context=context)
         self.lock = threading.Lock()

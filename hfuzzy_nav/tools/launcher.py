@@ -14,7 +14,9 @@ from pathlib import Path
 import yaml
 
 from hfuzzy_nav.core.errors import HfuzzyError
+from hfuzzy_nav.core.scenarios import MAX_DURATION_S
 from hfuzzy_nav.ros import graph
+from hfuzzy_nav.ros.graph import OVERLOAD_RATIO, PARENT_PID_ENV
 
 RECORD_BEFORE_START = ('joint_states', 'ground_truth/odom', 'odom', 'cmd_vel', 'wheel_voltages')
 STARTUP_TIMEOUT_S = 60.0
@@ -99,10 +101,15 @@ class Launch:
         self.scenario = load_scenario(scenario_name)
         self.controller = controller
         self.preset = load_preset(controller)
-        self.namespace = graph.normalise_namespace(namespace)
+        try:
+            self.namespace = graph.normalise_namespace(namespace)
+        except ValueError as exc:
+            raise HfuzzyError(f'--namespace: {exc}') from None
         if not 0.05 <= rate <= 100.0:
             raise HfuzzyError(f'--rate: must be between 0.05 and 100, got {rate}')
         self.rate = rate
+        if duration_s is not None and not 0.0 < duration_s <= MAX_DURATION_S:
+            raise HfuzzyError(f'--duration: must be in (0, {MAX_DURATION_S:g}] s, got {duration_s}')
         self.duration_s = duration_s or self.scenario.duration_s
         self.params_file = Path(params_file) if params_file else graph.default_params_file()
         if not self.params_file.is_file():
@@ -125,8 +132,10 @@ class Launch:
                                stats_file=str(stats_file))
 
     def start(self, launched, run_params):
+        # The nodes stop themselves should this process die without stopping them (SIGKILL).
+        env = dict(os.environ, **{PARENT_PID_ENV: str(os.getpid())})
         proc = NodeProcess(launched.name, command_line(launched, run_params),
-                           self.log_dir / f'{launched.name}.log', dict(os.environ))
+                           self.log_dir / f'{launched.name}.log', env)
         self.procs.append(proc)
         return proc
 
@@ -149,6 +158,7 @@ class Launch:
                    + (['-r', f'__ns:={self.namespace}', '-r', f'/clock:={self.namespace}/clock']
                       if self.namespace else []))
         monitor = RunMonitor(context)
+        handlers = {sig: signal.signal(sig, _interrupted) for sig in (signal.SIGTERM, signal.SIGHUP)}
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(monitor)
         spinner = threading.Thread(target=executor.spin, daemon=True)
@@ -194,6 +204,8 @@ class Launch:
             spinner.join(timeout=2.0)
             monitor.destroy_node()
             rclpy.try_shutdown(context=context)
+            for sig, handler in handlers.items():
+                signal.signal(sig, handler)
         bad = {n: c for n, c in codes.items() if c not in (0, -signal.SIGINT)}
         if bad:
             name, code = next(iter(bad.items()))
@@ -219,12 +231,32 @@ class Launch:
             stats = {}
         out = {'metrics': metrics, 'rates_hz': rates, 'plant': stats,
                'scenario': self.scenario.name, 'controller': self.preset.name,
-               'namespace': self.namespace, 'log_dir': str(self.log_dir)}
+               'namespace': self.namespace, 'log_dir': str(self.log_dir),
+               'warnings': overload_warnings(metrics['sim_duration_s'] / wall, self.rate, stats,
+                                             self.preset.sample_time_s)}
         if self.record_dir:
             from hfuzzy_nav.tools.bag import BagReader
             out['bag'] = str(self.record_dir)
             out['bag_counts'] = BagReader(self.record_dir).counts()
         return out
+
+
+def _interrupted(signum, _frame):
+    raise KeyboardInterrupt(f'signal {signum}')   # unwinds into stop_processes
+
+
+def overload_warnings(achieved_rate, requested_rate, loop_stats, sample_time_s):
+    """What says the graph could not keep up: the real-time factor below 90 % of
+    the one asked for, or the control cycle's p99 above half the sample time."""
+    out = []
+    if achieved_rate < OVERLOAD_RATIO * requested_rate:
+        out.append(f'the graph fell behind: real-time factor {achieved_rate:.2f} of '
+                   f'{requested_rate:g} requested')
+    p99 = loop_stats.get('latency_p99_ms')
+    if p99 is not None and p99 > 0.5e3 * sample_time_s:
+        out.append(f'control cycle p99 {p99:.1f} ms is over half the {sample_time_s * 1e3:g} ms '
+                   'sample time')
+    return out
 
 
 class NodeDied(HfuzzyError):
@@ -254,6 +286,8 @@ def report_launch(result, json_path=None):
     print(format_table(result['metrics'], f'{result["scenario"]} with the {result["controller"]} '
                                           'controller, node graph over DDS'))
     print(format_rates(result))
+    for warning in result['warnings']:
+        print(f'warning: {warning}')
     if result.get('bag'):
         print(f"recorded {result['bag']}:")
         for topic, n in sorted(result['bag_counts'].items()):
@@ -261,5 +295,5 @@ def report_launch(result, json_path=None):
     if json_path:
         write_json(json_path, dict(result['metrics'], scenario=result['scenario'],
                                    controller=result['controller'], rates_hz=result['rates_hz'],
-                                   loop=result['plant']))
+                                   loop=result['plant'], warnings=result['warnings']))
         print(f'metrics: {json_path}')

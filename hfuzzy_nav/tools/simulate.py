@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hfuzzy_nav.core.config import deep_merge, parse_assignment
-from hfuzzy_nav.core.errors import HfuzzyError
+from hfuzzy_nav.core.errors import ConfigError, HfuzzyError
 from hfuzzy_nav.core.metrics import tracking_metrics
 from hfuzzy_nav.core.presets import load_preset
 from hfuzzy_nav.core.reference import SampledReference
@@ -45,9 +45,10 @@ def split_overrides(assignments):
     controller, plant, scenario = [], {}, []
     for text in assignments or ():
         parts, value = parse_assignment(text)
+        if parts[0] in ('plant', 'scenario') and len(parts) < 2:
+            raise HfuzzyError(f'--set {text}: name a {parts[0]} key, e.g. '
+                              + ('plant.payload_kg=50' if parts[0] == 'plant' else 'scenario.speed_mps=0.4'))
         if parts[0] == 'plant':
-            if len(parts) < 2:
-                raise HfuzzyError(f'--set {text}: name a plant key, e.g. plant.payload_kg=50')
             node = plant
             for p in parts[1:-1]:
                 node = node.setdefault(p, {})
@@ -76,7 +77,8 @@ def run_closed_loop(scenario, preset, robot, plant_robot=None):
     ts = preset.sample_time_s
     substeps = max(1, int(round(ts / plant_robot.plant_step_s)))
     if abs(substeps * plant_robot.plant_step_s - ts) > 1e-9:
-        raise ValueError(f'plant_step_s {plant_robot.plant_step_s} must divide the sample time {ts}')
+        raise ConfigError('plant', 'plant_step_s', f'{plant_robot.plant_step_s} must divide the '
+                          f"controller's sample_time_s {ts}")
     x0, y0, th0 = scenario.initial_pose
     plant = DiffDrivePlant(plant_robot, PlantState(x_m=x0, y_m=y0, theta_rad=th0))
     encoders = Encoders(plant_robot)
