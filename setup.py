@@ -31,7 +31,7 @@ setup(
             'fuzzy_steering = hfuzzy_nav.ros.fuzzy_steering:main',
             'velocity_controller = hfuzzy_nav.ros.velocity_controller:main',
             'path_publisher = hfuzzy_nav.ros.path_publisher:main',
-            'diff_drive_sim = sim_plant.diff_drive_sim:main',
+            'diff_drive_sim = hfuzzy_nav.ros.diff_drive_sim:main',
             'recorder = hfuzzy_nav.tools.recorder:main',
         ],
     },

@@ -81,8 +81,10 @@ def build_parser():
     p.add_argument('scenario', help='built-in scenario name or path to a scenario .yaml')
     p.add_argument('--controller', default='paper', help='paper, enhanced or a preset .yaml')
     p.add_argument('--set', action='append', metavar='KEY=VALUE',
-                   help='override a preset key (steering.lookahead_m=0.3), a plant key '
-                        '(plant.payload_kg=50) or a scenario key (scenario.speed_mps=0.4)')
+                   help='override a preset key (steering.lookahead_m=0.3), a robot key for '
+                        'the controllers and the plant (robot.wheel_radius_m=0.13), a key of '
+                        'the plant alone (plant.payload_kg=50) or a scenario key '
+                        '(scenario.speed_mps=0.4)')
     p.add_argument('--robot', help='robot/plant .yaml (default config/robot.yaml)')
     p.add_argument('--json', help='write the metrics as JSON here')
     p.add_argument('--csv', help='write the time series as CSV here')
@@ -146,7 +148,7 @@ def build_parser():
 
     p = sub.add_parser('params', help="check (or --write) the README's parameter tables "
                        'against the schema')
-    p.add_argument('--readme', default='README.md', help='the README to check or rewrite')
+    p.add_argument('--readme', help='the README to check or rewrite (default: the package\'s)')
     p.add_argument('--write', action='store_true', help='rewrite the tables in place')
     p.set_defaults(func=cmd_params)
 

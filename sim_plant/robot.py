@@ -152,15 +152,16 @@ def robot_from_flat(values, source):
     return RobotParams(left_motor=motors['left'], right_motor=motors['right'], **scalars)
 
 
-def load_robot_dict(path=None, overrides=None):
-    """The robot mapping from `path` (default config/robot.yaml), with overrides merged."""
+def load_robot_dict(path=None, overrides=None, overrides_source=None):
+    """The robot mapping from `path` (default config/robot.yaml), with overrides
+    merged; the source errors name (`overrides_source` when there are overrides)."""
     path = path or default_robot_file()
     data = load_yaml(path)
     if overrides:
         data = deep_merge(data, overrides)
-    return data, str(path)
+    return data, (f'{path} with {overrides_source}' if overrides and overrides_source else str(path))
 
 
-def load_robot(path=None, overrides=None):
-    data, source = load_robot_dict(path, overrides)
+def load_robot(path=None, overrides=None, overrides_source=None):
+    data, source = load_robot_dict(path, overrides, overrides_source)
     return robot_from_dict(data, source)

@@ -28,7 +28,7 @@ def start_with(tmp_path, module, params_text):
      'steering.inputs.d_e.terms.PS'),
     ('hfuzzy_nav.ros.fuzzy_steering',
      '/**:\n  ros__parameters:\n    controller_preset: fastest\n', 'controller_preset'),
-    ('sim_plant.diff_drive_sim',
+    ('hfuzzy_nav.ros.diff_drive_sim',
      '/**:\n  ros__parameters:\n    left_motor.armature_resistance_ohm: 0.0\n',
      'left_motor.armature_resistance_ohm'),
 ])
@@ -39,7 +39,7 @@ def test_bad_parameter_file_refuses_to_start(tmp_path, module, params, key):
 
 
 @pytest.mark.parametrize('module', ['hfuzzy_nav.ros.velocity_controller', 'hfuzzy_nav.ros.odometry',
-                                    'sim_plant.diff_drive_sim'])
+                                    'hfuzzy_nav.ros.diff_drive_sim'])
 def test_a_misspelt_key_is_refused_naming_the_nearest_valid_one(tmp_path, module):
     """ROS ignores a key no node declares; a typo would run the robot on a default."""
     code, out = start_with(tmp_path, module, '/**:\n  ros__parameters:\n    cmd_vel_timout_s: 1.0\n')
@@ -66,3 +66,21 @@ def test_a_term_the_preset_does_not_define_is_refused(tmp_path):
     assert code == 2, out
     assert 'steering.inputs.d_e.terms.PX: not a key of the preset; did you mean ' \
            'steering.inputs.d_e.terms.P' in out, out
+
+
+def test_a_typo_in_robot_yaml_stops_the_nodes_that_read_it(tmp_path, monkeypatch):
+    import shutil
+    from ros_harness import ROOT
+    config = tmp_path / 'config'
+    shutil.copytree(ROOT / 'config', config)
+    with open(config / 'robot.yaml', 'a') as fh:
+        fh.write('paylod_kg: 50.0\n')
+    monkeypatch.setenv('HFUZZY_NAV_CONFIG_DIR', str(config))
+    code, out = start_with(tmp_path, 'hfuzzy_nav.ros.odometry', '/**:\n  ros__parameters: {}\n')
+    assert code == 2 and 'paylod_kg: unknown key; did you mean payload_kg?' in out, out
+
+
+def test_an_unknown_preset_names_the_parameter(tmp_path):
+    code, out = start_with(tmp_path, 'hfuzzy_nav.ros.fuzzy_steering',
+                           '/**:\n  ros__parameters:\n    controller_preset: papr\n')
+    assert code == 2 and 'parameter controller_preset: papr: unknown controller' in out, out

@@ -87,3 +87,13 @@ def test_malformed_files_give_one_line_errors(tmp_path):
         out = cli(*args)
         assert out.returncode != 0 and 'Traceback' not in out.stderr, out.stderr
         assert match in out.stderr, out.stderr
+
+
+def test_robot_overrides_reach_the_controllers_and_plant_overrides_only_the_plant(tmp_path):
+    """--set robot.KEY changes the description both read; --set plant.KEY is a mismatch on purpose."""
+    base = cli('sim', 's_curve', '--json', tmp_path / 'a.json')
+    both = cli('sim', 's_curve', '--set', 'robot.wheel_radius_m=0.13', '--json', tmp_path / 'b.json')
+    plant = cli('sim', 's_curve', '--set', 'plant.wheel_radius_m=0.13', '--json', tmp_path / 'c.json')
+    assert base.returncode == both.returncode == plant.returncode == 0, plant.stderr
+    a, b, c = (json.loads((tmp_path / f'{n}.json').read_text())['max_position_error_m'] for n in 'abc')
+    assert len({a, b, c}) == 3

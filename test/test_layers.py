@@ -10,8 +10,6 @@ ROOT = Path(__file__).resolve().parent.parent
 # a path lookup, not ROS communication.)
 ROS_PACKAGES = ('rclpy', 'rcl_interfaces', 'builtin_interfaces', 'geometry_msgs', 'nav_msgs',
                 'sensor_msgs', 'std_msgs', 'rosgraph_msgs', 'launch', 'launch_ros')
-# The plant's node is the one module of sim_plant that speaks ROS.
-PLANT_NODE = 'sim_plant.diff_drive_sim'
 
 
 def modules():
@@ -39,7 +37,7 @@ def layer(module):
         return 5
     if module.startswith('hfuzzy_nav.tools'):
         return 4
-    if module.startswith('hfuzzy_nav.ros') or module == PLANT_NODE:
+    if module.startswith('hfuzzy_nav.ros'):
         return 3
     if module.startswith('sim_plant'):
         return 2
@@ -63,7 +61,7 @@ def test_no_module_imports_a_higher_layer(module, path):
 
 
 @pytest.mark.parametrize('module, path', ALL, ids=[m for m, _ in ALL])
-def test_core_and_the_plants_dynamics_import_no_ros(module, path):
+def test_core_and_the_plant_import_no_ros(module, path):
     if layer(module) > 2:
         return
     ros = sorted(n for n in imports(path) if n.split('.')[0] in ROS_PACKAGES)
@@ -92,4 +90,4 @@ def test_the_layer_test_sees_a_violation():
     names = imports(None, 'import rclpy\ndef f():\n    from hfuzzy_nav.tools.bag import BagReader\n')
     assert 'rclpy' in names
     assert imported_layers(names) == {'hfuzzy_nav.tools.bag': 4, 'hfuzzy_nav.tools.bag.BagReader': 4}
-    assert layer('hfuzzy_nav.core.fuzzy') < layer('sim_plant.dynamics') < layer(PLANT_NODE)
+    assert layer('hfuzzy_nav.core.fuzzy') < layer('sim_plant.dynamics') < layer('hfuzzy_nav.ros.graph')

@@ -10,7 +10,7 @@ from ros_harness import NodeProc
 
 def robot(ns):
     remap = ['-r', f'__ns:=/{ns}', '-r', f'/clock:=/{ns}/clock']
-    return [NodeProc('sim_plant.diff_drive_sim', *remap),
+    return [NodeProc('hfuzzy_nav.ros.diff_drive_sim', *remap),
             NodeProc('hfuzzy_nav.ros.velocity_controller', *remap, '-p', 'use_sim_time:=true')]
 
 

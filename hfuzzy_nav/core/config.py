@@ -156,9 +156,6 @@ class Section:
     def positive(self, name, default=...):
         return self.number(name, default, low=0.0, low_open=True)
 
-    def integer(self, name, default=..., low=None):
-        return self._check(name, default, 'integer', low=low)
-
     def choice(self, name, choices, default=...):
         return self._check(name, default, 'string', choices=tuple(choices))
 

@@ -27,9 +27,17 @@ class WheelRates:
 
     def __init__(self):
         self._last = None  # (left_rad, right_rad) of the previous reading
+        self._last_stamp_s = None
 
     def reset(self):
         self._last = None
+        self._last_stamp_s = None
+
+    def update_stamped(self, t_s, left_rad, right_rad):
+        """update() with the interval taken from the readings' stamps."""
+        dt = 0.0 if self._last_stamp_s is None else t_s - self._last_stamp_s
+        self._last_stamp_s = t_s
+        return self.update(left_rad, right_rad, dt)
 
     def update(self, left_rad, right_rad, dt_s):
         """(left_radps, right_radps) over the `dt_s` since the previous reading,

@@ -7,7 +7,7 @@ import copy
 from pathlib import Path
 
 from hfuzzy_nav.core.baselines import KanayamaSteering, PIWheelController, PurePursuitSteering
-from hfuzzy_nav.core.config import Section, config_dir, deep_merge, load_yaml, set_dotted
+from hfuzzy_nav.core.config import Section, config_dir, deep_merge, load_yaml
 from hfuzzy_nav.core.dead_reckoning import INTEGRATIONS, DeadReckoning
 from hfuzzy_nav.core.errors import ConfigError
 from hfuzzy_nav.core.fuzzy import INFERENCE_METHODS
@@ -69,7 +69,7 @@ PRESET_SCHEMA = Schema('Controller presets (`config/controllers/*.yaml`)', [
     Param('odometry.integration', 'string', '', 'euler (eq 23 as printed) or exact_arc (an arc '
           'per encoder interval)', choices=INTEGRATIONS, read_only=True),
     Param('steering.algorithm', 'string', '', 'the steering law: the paper\'s FS or a baseline',
-          default='fuzzy', choices=STEERING_ALGORITHMS),
+          default='fuzzy', choices=STEERING_ALGORITHMS, read_only=True),
     *_fuzzy_terms('steering', 'FS (Table 2)'),
     Param('steering.lookahead_m', 'double', 'm', 'the FS steers towards a point this far ahead '
           'of the reference point', low=0.0, high=5.0),
@@ -87,7 +87,7 @@ PRESET_SCHEMA = Schema('Controller presets (`config/controllers/*.yaml`)', [
           'of along-track error'),
     _gain('steering.pure_pursuit.max_speed_mps', 'm/s', 'speed limit', high=100.0),
     Param('velocity_loops.type', 'string', '', 'fuzzy: the PFLC and PFAC; pi: PI wheel loops',
-          default='fuzzy', choices=VELOCITY_LOOP_TYPES),
+          default='fuzzy', choices=VELOCITY_LOOP_TYPES, read_only=True),
     *_fuzzy_terms('velocity_loops', 'PFLC/PFAC (Table 1)'),
     *_loop('linear', 'mps', 'm/s', 'v', 'PFLC', 'm'),
     *_loop('angular', 'radps', 'rad/s', 'w', 'PFAC', 'rad'),
@@ -104,13 +104,13 @@ _PARTS = {
 }
 
 
-def preset_path(name_or_path):
+def preset_path(name_or_path, source='--controller'):
     """A built-in preset's file, or the path given."""
     if name_or_path in BUILTIN_PRESETS:
         return config_dir() / 'controllers' / f'{name_or_path}.yaml'
     path = Path(name_or_path)
     if path.suffix not in ('.yaml', '.yml'):
-        raise ConfigError('--controller', name_or_path,
+        raise ConfigError(source, name_or_path,
                           f'unknown controller; use one of {", ".join(BUILTIN_PRESETS)} '
                           'or a path to a preset .yaml')
     return path
@@ -253,9 +253,9 @@ def _set(data, key, value, source):
 
 def load_preset(name_or_path='paper', overrides=()):
     """A ControllerPreset; overrides are (dotted key parts, value) pairs of keys
-    the preset has."""
+    the schema declares (`--set`), applied as a retune is."""
     path = preset_path(name_or_path)
     data = load_preset_dict(path)
     for parts, value in overrides:
-        set_dotted(data, parts, value)
+        _set(data, '.'.join(parts), value, '--set')
     return ControllerPreset(data, path)

@@ -7,7 +7,6 @@ import math
 import numpy as np
 
 
-
 class Segment:
     """A line (curvature 0) or an arc of signed curvature; positive turns left."""
 

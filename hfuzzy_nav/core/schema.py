@@ -98,7 +98,7 @@ class Param:
 
 
 def _fmt(x):
-    return f'{x:g}'
+    return str(x) if isinstance(x, int) else f'{x:g}'
 
 
 def _number(value, integer, source, key):
@@ -174,9 +174,6 @@ class Schema:
 
     def __iter__(self):
         return iter(self.params)
-
-    def __add__(self, other):
-        return Schema(f'{self.title} + {other.title}', self.params + other.params)
 
     def find(self, key):
         """The Param that declares `key`, or None."""

@@ -11,7 +11,8 @@ from pathlib import Path
 
 from hfuzzy_nav.core.config import config_dir
 from hfuzzy_nav.core.presets import PRESET_SCHEMA
-from hfuzzy_nav.core.schema import Param, Schema, flatten
+from hfuzzy_nav.core.errors import ConfigError
+from hfuzzy_nav.core.schema import Param, Schema, flatten, name_matches, nearest
 from sim_plant.robot import ROBOT_SCHEMA
 
 PACKAGE = 'hfuzzy_nav'
@@ -71,7 +72,7 @@ class NodeEntry:
 
 
 NODES = (
-    NodeEntry('diff_drive_sim', 'sim_plant.diff_drive_sim',
+    NodeEntry('diff_drive_sim', 'hfuzzy_nav.ros.diff_drive_sim',
               'the simulated robot: wheel_voltages in; joint_states, ground_truth/odom, /clock out',
               Schema('diff_drive_sim', [
                   Param('publish_period_s', 'double', 's', 'encoder and ground-truth period, '
@@ -167,7 +168,6 @@ NODES = (
               ])),
 )
 BY_NAME = {n.name: n for n in NODES}
-CONTROL_NODES = ('diff_drive_sim', 'odometry', 'velocity_controller', 'fuzzy_steering')
 
 
 def node(name):
@@ -236,7 +236,9 @@ def plan(args, scenario):
     pose = {'initial_x_m': x0, 'initial_y_m': y0, 'initial_theta_rad': th0}
     given = {
         'diff_drive_sim': dict(pose, real_time_factor=float(args.real_time_factor),
-                               stats_file=args.stats_file, **flatten(scenario.plant_overrides)),
+                               stats_file=args.stats_file,
+                               **ROBOT_SCHEMA.check_flat(flatten(scenario.plant_overrides),
+                                                         f'{scenario.source}: plant')),
         'odometry': dict(pose),
         'velocity_controller': {},
         'fuzzy_steering': {'mode': scenario.mode},
@@ -263,8 +265,43 @@ def every_parameter_name():
     params file: node schemas, the robot description and the preset keys
     (families as patterns)."""
     names = {CONTROLLER_PRESET.name, 'use_sim_time'}
+    sections = set()
     for entry in NODES:
         names.update(entry.schema.names())
+        sections.update(entry.preset_sections)
     names.update(ROBOT_SCHEMA.names())
-    names.update(PRESET_SCHEMA.names())
+    names.update(n for n in PRESET_SCHEMA.names()
+                 if any(n == s or n.startswith(s + '.') for s in sections))
     return names
+
+
+def node_parameter_names(entry):
+    """The names (families as patterns) `entry` declares."""
+    names = set(entry.schema.names()) | {'use_sim_time'}
+    names.update(ROBOT_SCHEMA.names() if entry.robot_keys == ('*',) else entry.robot_keys)
+    if entry.preset_sections:
+        names.add(CONTROLLER_PRESET.name)
+        names.update(n for n in PRESET_SCHEMA.names()
+                     if any(n == s or n.startswith(s + '.') for s in entry.preset_sections))
+    return names
+
+
+def check_params_file(data, source):
+    """A ROS params file (parsed YAML) checked against the graph before any node
+    starts: each section names nodes of the graph, each key is one the nodes it
+    reaches declare (ROS would ignore the rest, a misspelt section included)."""
+    if not isinstance(data, dict):
+        raise ConfigError(source, 'file', 'must map node names to {ros__parameters: ...}')
+    for section, body in data.items():
+        name = str(section).rsplit('/', 1)[-1]
+        if name not in ('**', '*') and name not in BY_NAME:
+            raise ConfigError(source, str(section), 'names no node of the graph'
+                              + nearest(name, list(BY_NAME)))
+        if not isinstance(body, dict) or set(body) != {'ros__parameters'} \
+                or not isinstance(body['ros__parameters'], dict):
+            raise ConfigError(source, str(section), 'must hold exactly ros__parameters: {...}')
+        known = every_parameter_name() if name in ('**', '*') else node_parameter_names(BY_NAME[name])
+        for key, value in flatten(body['ros__parameters']).items():
+            if not any(name_matches(k, key) for k in known):
+                raise ConfigError(source, f'{section}.{key}', 'not a parameter of '
+                                  + ('any node' if name in ('**', '*') else name) + nearest(key, known))

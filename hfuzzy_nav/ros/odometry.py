@@ -14,7 +14,6 @@ from hfuzzy_nav.ros.preset_parameters import PresetParameters
 from hfuzzy_nav.ros.qos import CONTROL_QOS
 
 
-
 class OdometryNode(HfuzzyNode):
     entry = node('odometry')
 

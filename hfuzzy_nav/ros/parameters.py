@@ -7,7 +7,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
                                 SetParametersResult)
 
 from hfuzzy_nav.core.errors import ConfigError, HfuzzyError
-from hfuzzy_nav.core.schema import FROM_FILE, flatten, name_matches, nearest
+from hfuzzy_nav.core.schema import FROM_FILE, name_matches, nearest
 from hfuzzy_nav.ros.graph import every_parameter_name
 from sim_plant.robot import ROBOT_SCHEMA, load_robot_dict
 
@@ -76,15 +76,17 @@ def refuse_unknown_overrides(node):
     if not given:
         return
     known = every_parameter_name()
+    declared = list(node._parameters)
     mine = node.entry.preset_sections
     for name in given:
         if any(name == s or name.startswith(s + '.') for s in mine):
             # Only this node declares its preset sections: a key there it lacks
             # (a term the preset does not define, say) is wrong for every node.
             raise StartupError(f'parameter {name}: not a key of the preset'
-                               f'{nearest(name, node._parameters)}')
+                               f'{nearest(name, declared)}')
         if not any(name_matches(k, name) for k in known):
-            raise StartupError(f'parameter {name}: no node declares it{nearest(name, known)}')
+            raise StartupError(f'parameter {name}: no node declares it'
+                               f'{nearest(name, list(known) + declared)}')
 
 
 def check_updates(params_by_name, params):
@@ -96,8 +98,6 @@ def check_updates(params_by_name, params):
             if p.name == 'use_sim_time':
                 continue
             return None, f'parameter {p.name}: not a parameter of this node'
-        if param.read_only:
-            return None, f'parameter {p.name}: read-only, set it at start-up'
         try:
             updates[p.name] = param.check(p.value, 'parameter', p.name)
         except ConfigError as exc:
@@ -112,12 +112,12 @@ def accept(ok=True, reason=''):
 def declare_robot(node, names):
     """Declare robot-description keys (read-only) with config/robot.yaml's values."""
     try:
-        data, _ = load_robot_dict()
+        data, source = load_robot_dict()
+        flat = ROBOT_SCHEMA.check_tree(data, source)   # the whole file: a typo anywhere stops us
     except HfuzzyError as exc:
         raise StartupError(str(exc)) from None
-    flat = flatten(data)
     params = [ROBOT_SCHEMA.by_name[n] for n in (names if names != ('*',) else ROBOT_SCHEMA.names())]
     missing = [p.name for p in params if p.name not in flat]
     if missing:
-        raise StartupError(f'config/robot.yaml: {missing[0]}: missing')
+        raise StartupError(f'{source}: {missing[0]}: missing')
     return declare(node, params, flat), {p.name: p for p in params}

@@ -14,7 +14,6 @@ from hfuzzy_nav.ros.parameters import StartupError
 from hfuzzy_nav.ros.qos import CONTROL_QOS, LATCHED_QOS
 
 
-
 class PathPublisherNode(HfuzzyNode):
     entry = node('path_publisher')
 

@@ -4,12 +4,14 @@ selects the file, and each of its keys under the node's sections
 PRESET_SCHEMA with the preset's value as default, so a params file or a
 live update can retune any gain or term. A retune is checked and applied
 without reading any file; only the parts it touches are rebuilt."""
-from hfuzzy_nav.core.errors import HfuzzyError
+from hfuzzy_nav.core.errors import ConfigError, HfuzzyError
 from hfuzzy_nav.core.presets import PRESET_SCHEMA, ControllerPreset, load_preset_dict, preset_path
 from hfuzzy_nav.core.schema import flatten
 from hfuzzy_nav.ros.common import StartupError
 from hfuzzy_nav.ros.graph import CONTROLLER_PRESET
 from hfuzzy_nav.ros.parameters import check_updates, declare
+
+SOURCE = f'parameter {CONTROLLER_PRESET.name}'
 
 
 class PresetParameters:
@@ -19,11 +21,12 @@ class PresetParameters:
     def __init__(self, node, sections):
         name = declare(node, [CONTROLLER_PRESET])[CONTROLLER_PRESET.name]
         try:
-            path = preset_path(name)
+            path = preset_path(name, SOURCE)
             data = load_preset_dict(path)
             preset = ControllerPreset(data, path)
         except HfuzzyError as exc:
-            raise StartupError(f'parameter controller_preset: {exc}') from None
+            named = isinstance(exc, ConfigError) and exc.source == SOURCE
+            raise StartupError(str(exc) if named else f'{SOURCE}: {exc}') from None
         flat = dict(PRESET_SCHEMA.defaults(), **flatten(data))
         mine = {k: v for k, v in flat.items()
                 if any(k == s or k.startswith(s + '.') for s in sections)}

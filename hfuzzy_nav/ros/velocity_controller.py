@@ -19,7 +19,6 @@ from hfuzzy_nav.ros.preset_parameters import PresetParameters
 from hfuzzy_nav.ros.qos import CONTROL_QOS
 
 
-
 class VelocityControllerNode(HfuzzyNode):
     entry = node('velocity_controller')
 
@@ -33,7 +32,6 @@ class VelocityControllerNode(HfuzzyNode):
         self.command_time_s = None       # node clock (sim time when used)
         self.encoder_wall_s = None       # steady clock
         self.rates = WheelRates()        # for joint_states without a velocity field
-        self.last_stamp_s = None
         self.zeroed = False
         self.pub = self.create_publisher(Float64MultiArray, 'wheel_voltages', CONTROL_QOS)
         if self.p['cmd_vel_stamped']:
@@ -76,10 +74,8 @@ class VelocityControllerNode(HfuzzyNode):
         i, j = msg.name.index(self.p['left_joint']), msg.name.index(self.p['right_joint'])
         if len(msg.velocity) > max(i, j):
             return msg.velocity[i], msg.velocity[j]
-        t = stamp_to_s(msg.header.stamp)
-        dt = 0.0 if self.last_stamp_s is None else t - self.last_stamp_s
-        self.last_stamp_s = t
-        return self.rates.update(msg.position[i], msg.position[j], dt)
+        return self.rates.update_stamped(stamp_to_s(msg.header.stamp), msg.position[i],
+                                         msg.position[j])
 
     def on_joints(self, msg):
         try:

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import yaml
 
+from hfuzzy_nav.core.config import load_yaml
 from hfuzzy_nav.core.errors import HfuzzyError
 from hfuzzy_nav.core.scenarios import MAX_DURATION_S
 from hfuzzy_nav.ros import graph
@@ -105,15 +106,15 @@ class Launch:
             self.namespace = graph.normalise_namespace(namespace)
         except ValueError as exc:
             raise HfuzzyError(f'--namespace: {exc}') from None
-        if not 0.05 <= rate <= 100.0:
-            raise HfuzzyError(f'--rate: must be between 0.05 and 100, got {rate}')
-        self.rate = rate
+        self.rate = graph.node('diff_drive_sim').schema.by_name['real_time_factor'].check(
+            rate, '--rate', 'real_time_factor')
         if duration_s is not None and not 0.0 < duration_s <= MAX_DURATION_S:
             raise HfuzzyError(f'--duration: must be in (0, {MAX_DURATION_S:g}] s, got {duration_s}')
         self.duration_s = duration_s or self.scenario.duration_s
         self.params_file = Path(params_file) if params_file else graph.default_params_file()
         if not self.params_file.is_file():
             raise HfuzzyError(f'{self.params_file}: params file not found')
+        graph.check_params_file(load_yaml(self.params_file), self.params_file)
         self.log_dir = Path(log_dir or tempfile.mkdtemp(prefix='hfuzzy_launch_'))
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.progress = progress

@@ -51,8 +51,9 @@ def preset_table():
         else:
             default = '' if p.default is FROM_FILE else _value(p.default)
             cells = [_value(v[p.name]) if p.name in v else default for v in presets.values()]
-        rows.append((f'`{p.name}`', p.unit, p.range_text(), *cells, p.description))
-    return _table(('key', 'unit', 'range', *presets, 'meaning'), rows)
+        rows.append((f'`{p.name}`', p.unit, p.range_text(), 'start-up' if p.read_only else 'live',
+                     *cells, p.description))
+    return _table(('key', 'unit', 'range', 'set', *presets, 'meaning'), rows)
 
 
 def node_table(entry):
@@ -67,7 +68,7 @@ def node_table(entry):
     if entry.preset_sections:
         also.append('`controller_preset` and the preset keys under '
                     + ', '.join(f'`{s}`' for s in entry.preset_sections)
-                    + ' (live unless marked start-up above)')
+                    + ' (live unless the preset table marks them start-up)')
     if also:
         text += '\n\nAlso declares: ' + '; '.join(also) + '.'
     return text
@@ -94,8 +95,14 @@ def render(readme_text):
     return readme_text
 
 
-def params_command(readme, write=False):
-    path = Path(readme)
+def default_readme():
+    """The README beside the package (the source tree's), else ./README.md."""
+    beside = Path(__file__).resolve().parents[2] / 'README.md'
+    return beside if beside.is_file() else Path('README.md')
+
+
+def params_command(readme=None, write=False):
+    path = Path(readme) if readme else default_readme()
     try:
         text = path.read_text()
     except OSError as exc:

@@ -35,9 +35,9 @@ def replay_bag_voltages(robot, bag):
 
 
 def plant_command(voltages, bag, robot_file, assignments, csv_path, json_path):
-    _, plant_ov, _ = split_overrides(['plant.' + s if not s.startswith('plant.') else s
-                                      for s in assignments or ()])
-    robot = load_robot(robot_file, plant_ov)
+    _, _, plant_ov, _ = split_overrides(['plant.' + s if not s.startswith('plant.') else s
+                                         for s in assignments or ()])
+    robot = load_robot(robot_file, plant_ov, '--set plant')
     if bag:
         traj, dev, run = replay_bag_voltages(robot, bag)
         print(f'model driven by {run.volts.shape[0]} recorded wheel_voltages: deviation from '

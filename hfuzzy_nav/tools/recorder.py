@@ -13,7 +13,6 @@ from hfuzzy_nav.tools.bag import BagError, BagWriter
 from hfuzzy_nav.tools.bag_qos import profile_to_dict, request_for_offers
 
 
-
 class RecorderNode(HfuzzyNode):
     entry = node('recorder')
 

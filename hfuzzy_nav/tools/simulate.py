@@ -39,17 +39,21 @@ class RunInputs:
     plant: object             # RobotParams the plant simulates
 
 
+EXAMPLES = {'robot': 'robot.wheel_radius_m=0.13', 'plant': 'plant.payload_kg=50',
+            'scenario': 'scenario.speed_mps=0.4'}
+
+
 def split_overrides(assignments):
-    """--set KEY=VALUE texts split into preset overrides [(parts, value)], plant
+    """--set KEY=VALUE texts split into preset overrides [(parts, value)], robot
+    description overrides {nested} (controllers and plant), plant-only
     overrides {nested} and scenario overrides [(parts, value)]."""
-    controller, plant, scenario = [], {}, []
+    controller, robot, plant, scenario = [], {}, {}, []
     for text in assignments or ():
         parts, value = parse_assignment(text)
-        if parts[0] in ('plant', 'scenario') and len(parts) < 2:
-            raise HfuzzyError(f'--set {text}: name a {parts[0]} key, e.g. '
-                              + ('plant.payload_kg=50' if parts[0] == 'plant' else 'scenario.speed_mps=0.4'))
-        if parts[0] == 'plant':
-            node = plant
+        if parts[0] in EXAMPLES and len(parts) < 2:
+            raise HfuzzyError(f'--set {text}: name a {parts[0]} key, e.g. {EXAMPLES[parts[0]]}')
+        if parts[0] in ('robot', 'plant'):
+            node = robot if parts[0] == 'robot' else plant
             for p in parts[1:-1]:
                 node = node.setdefault(p, {})
             node[parts[-1]] = value
@@ -57,16 +61,17 @@ def split_overrides(assignments):
             scenario.append((parts[1:], value))
         else:
             controller.append((parts, value))
-    return controller, plant, scenario
+    return controller, robot, plant, scenario
 
 
 def load_run_inputs(scenario_name, controller_name, assignments=(), robot_file=None):
     """Scenario, preset, robot description and plant with every override applied."""
-    controller_ov, plant_ov, scenario_ov = split_overrides(assignments)
+    controller_ov, robot_ov, plant_ov, scenario_ov = split_overrides(assignments)
     scenario = load_scenario(scenario_name, scenario_ov)
     preset = load_preset(controller_name, controller_ov)
-    robot = load_robot(robot_file)
-    plant = load_robot(robot_file, deep_merge(scenario.plant_overrides, plant_ov))
+    robot = load_robot(robot_file, robot_ov, '--set robot')
+    plant = load_robot(robot_file, deep_merge(deep_merge(robot_ov, scenario.plant_overrides),
+                                              plant_ov), '--set plant')
     return RunInputs(scenario, preset, robot, plant)
 
 

@@ -33,7 +33,6 @@ from sim_plant.encoders import Encoders
 from sim_plant.robot import robot_from_flat
 
 
-
 class DiffDriveSimNode(HfuzzyNode):
     entry = node('diff_drive_sim')
 
@@ -61,7 +60,6 @@ class DiffDriveSimNode(HfuzzyNode):
         self.command_timeouts = 0
         self.sim_time_s = 0.0
         self._window = (time.monotonic(), 0.0, 0)   # wall, sim time, latencies seen: last report
-        self.last_stamp_s = None
         self.published_wall = None       # when the latest joint_states left, steady clock
         self.replied = True
         self.latencies_s = []
@@ -115,10 +113,7 @@ class DiffDriveSimNode(HfuzzyNode):
             self.clock_pub.publish(clock)
         st = self.plant.state
         left, right = self.encoders.read(st.left_wheel_rad, st.right_wheel_rad)
-        t = stamp_to_s(stamp)
-        dt = 0.0 if self.last_stamp_s is None else t - self.last_stamp_s
-        self.last_stamp_s = t
-        vel = list(self.rates.update(left, right, dt) or (0.0, 0.0))
+        vel = list(self.rates.update_stamped(stamp_to_s(stamp), left, right) or (0.0, 0.0))
         js = JointState()
         js.header.stamp = stamp
         js.name = [self.p['left_joint'], self.p['right_joint']]
