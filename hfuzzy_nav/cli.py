@@ -5,6 +5,7 @@ import sys
 from hfuzzy_nav.core.errors import HfuzzyError
 
 PROG = 'hfuzzy-nav'
+STRICT_HELP = 'stop at a damaged chunk instead of skipping it with a warning'
 
 
 def cmd_sim(args):
@@ -18,7 +19,7 @@ def cmd_plant(args):
     from hfuzzy_nav.tools.plant_runs import plant_command
     if (args.voltages is None) == (args.bag is None):
         raise HfuzzyError('plant: give either a VOLTAGES.csv or --bag BAG')
-    plant_command(args.voltages, args.bag, args.robot, args.set, args.csv, args.json)
+    plant_command(args.voltages, args.bag, args.robot, args.set, args.csv, args.json, args.strict)
     return 0
 
 
@@ -34,7 +35,7 @@ def cmd_launch(args):
 def cmd_play(args):
     from hfuzzy_nav.tools.player import play
     play(args.bag, rate=args.rate, topics=args.topics, remaps=args.remap, loop=args.loop,
-         publish_clock=args.clock, delay_s=args.delay)
+         publish_clock=args.clock, delay_s=args.delay, strict=args.strict)
     return 0
 
 
@@ -46,7 +47,7 @@ def cmd_bag(args):
 
 def cmd_analyze(args):
     from hfuzzy_nav.tools.analysis import analyze_command
-    analyze_command(args.bag, json_path=args.json, plots_dir=args.plots)
+    analyze_command(args.bag, json_path=args.json, plots_dir=args.plots, strict=args.strict)
     return 0
 
 
@@ -97,6 +98,7 @@ def build_parser():
     p.add_argument('--set', action='append', metavar='KEY=VALUE', help='override a plant key')
     p.add_argument('--csv', help='write the trajectory as CSV here')
     p.add_argument('--json', help='write the trajectory as JSON here')
+    p.add_argument('--strict', action='store_true', help=STRICT_HELP)
     p.set_defaults(func=cmd_plant)
 
     p = sub.add_parser('launch', help='run a scenario through the node graph, one process per node')
@@ -119,12 +121,14 @@ def build_parser():
     p.add_argument('--loop', action='store_true', help='play again and again')
     p.add_argument('--clock', action='store_true', help='publish /clock from the bag time')
     p.add_argument('--delay', type=float, default=1.0, help='seconds to wait for subscribers first')
+    p.add_argument('--strict', action='store_true', help=STRICT_HELP)
     p.set_defaults(func=cmd_play)
 
     p = sub.add_parser('analyze', help='metrics and plots of a recorded run')
     p.add_argument('bag', help='bag directory (or .mcap file)')
     p.add_argument('--json', help='write the metrics as JSON here')
     p.add_argument('--plots', metavar='DIR', help='write PNG figures here')
+    p.add_argument('--strict', action='store_true', help=STRICT_HELP)
     p.set_defaults(func=cmd_analyze)
 
     p = sub.add_parser('surface', help='control surfaces of the rule bases (PNG and CSV)')

@@ -58,3 +58,34 @@ def test_unknown_topic_and_bad_remap_for_play(bags):
     assert out.returncode != 0 and 'no topic /nope' in out.stderr
     out = cli('play', bags['no_path'], '--remap', 'a-b')
     assert out.returncode != 0 and 'FROM:=TO' in out.stderr
+
+
+def flip_inside_a_chunk(bag):
+    from hfuzzy_nav.tools.bag_scan import scan
+    mcap = next(bag.glob('*.mcap'))
+    data = bytearray(mcap.read_bytes())
+    offset, _ = scan(bytes(data)).chunks[1]
+    data[offset + 200] ^= 0x10
+    mcap.write_bytes(bytes(data))
+    return offset
+
+
+def test_a_damaged_chunk_is_skipped_with_its_offset_or_refused_with_strict(tmp_path):
+    bag = tmp_path / 'flipped'
+    write_bag(bag, 2000)
+    offset = flip_inside_a_chunk(bag)
+    info = cli('bag', 'info', bag)
+    assert info.returncode == 0 and 'Traceback' not in info.stderr
+    assert f'damaged at byte {offset}' in info.stderr and 'skipped' in info.stderr
+    strict = cli('play', bag, '--strict', '--delay', '0')
+    lines = strict.stderr.strip().splitlines()
+    assert strict.returncode == 2 and len(lines) == 1 and f'damaged at byte {offset}' in lines[0]
+
+
+def test_a_binary_metadata_file_is_one_line(tmp_path):
+    bag = tmp_path / 'binary'
+    write_bag(bag)
+    (bag / 'metadata.yaml').write_bytes(os.urandom(300) + b'\xff\xfe')
+    out = cli('analyze', bag)
+    lines = out.stderr.strip().splitlines()
+    assert out.returncode == 2 and len(lines) == 1 and 'not a rosbag2 metadata file' in lines[0]

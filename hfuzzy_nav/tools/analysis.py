@@ -4,7 +4,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hfuzzy_nav.tools.bag import BagError, BagReader, decode
+from hfuzzy_nav.tools.bag import BagError, BagReader, decode, warn_stderr
 from hfuzzy_nav.core.metrics import tracking_metrics
 from hfuzzy_nav.core.reference import SampledReference
 from hfuzzy_nav.ros.conversions import path_to_reference, quaternion_to_yaw
@@ -37,8 +37,9 @@ def _find(reader, name):
     return hits[0] if hits else None
 
 
-def load_run(bag):
-    reader = BagReader(bag)
+def load_run(bag, strict=False):
+    """The run in `bag`; damaged chunks are skipped with a warning (or refused, `strict`)."""
+    reader = BagReader(bag, strict=strict, warn=warn_stderr)
     path_topic = _find(reader, 'reference_path')
     if path_topic is None:
         raise BagError(f'{bag}: no reference_path topic: nothing to compare against')
@@ -76,10 +77,10 @@ def load_run(bag):
     return RunData(reference, start, truth, truth_topic, odom, cmd, volts)
 
 
-def analyze(bag, end_s=None):
+def analyze(bag, end_s=None, strict=False):
     """(metrics, RunData) over the run from the path's start to the last sample
     (or `end_s` seconds after the start)."""
-    run = load_run(bag)
+    run = load_run(bag, strict)
     t = run.truth[:, 0]
     keep = t >= 0.0
     if end_s is not None:
@@ -92,11 +93,11 @@ def analyze(bag, end_s=None):
     return metrics, run
 
 
-def analyze_command(bag, json_path=None, plots_dir=None):
+def analyze_command(bag, json_path=None, plots_dir=None, strict=False):
     """`hfuzzy-nav analyze`: print the metrics, write JSON and the plots."""
     from hfuzzy_nav.core.metrics import format_table
     from hfuzzy_nav.tools.result_files import write_json
-    metrics, run = analyze(bag)
+    metrics, run = analyze(bag, strict=strict)
     print(format_table(metrics, f'{bag}: {run.truth_topic} against the reference path'))
     if json_path:
         write_json(json_path, dict(metrics, bag=str(bag), truth_topic=run.truth_topic))

@@ -1,18 +1,19 @@
 """rosbag2 bags in MCAP, without rosbag2: writing (crash-safe: small chunks,
-flushed often), reading, and repairing a bag left without its footer or its
-metadata.yaml. No rclpy in here; messages stay CDR bytes until decoded with
+flushed often), reading (every chunk's CRC checked, damaged chunks skipped:
+bag_scan.py), and repairing a bag left without its footer or its
+metadata.yaml, or with damaged chunks. No rclpy in here; messages stay CDR bytes until decoded with
 rosbags' typestore."""
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
-from mcap.exceptions import McapError
-from mcap.reader import make_reader
-from mcap.stream_reader import StreamReader
-from mcap.records import Channel, Message, Schema
+from mcap._chunk_builder import ChunkBuilder
 from mcap.writer import Writer as McapWriter
 
+from hfuzzy_nav.core.config import parse_yaml
 from hfuzzy_nav.core.errors import HfuzzyError
+from hfuzzy_nav.tools.bag_scan import scan
 
 METADATA_FILE = 'metadata.yaml'
 BAG_VERSION = 9
@@ -75,6 +76,39 @@ class BagFile:
         self.end_ns = t_ns if self.end_ns is None else max(self.end_ns, t_ns)
 
 
+class _SelfDescribingChunks(ChunkBuilder):
+    """Every chunk starts with the schemas and channels known so far (MCAP
+    allows identical repeats), so each chunk reads alone: a damaged chunk
+    cannot orphan the messages of the intact chunks after it."""
+
+    def __init__(self):
+        super().__init__()
+        self.known = []
+
+    def add_schema(self, schema):
+        self.known.append(schema)
+        super().add_schema(schema)
+
+    def add_channel(self, channel):
+        self.known.append(channel)
+        super().add_channel(channel)
+
+    def reset(self):
+        super().reset()
+        for record in self.known:
+            record.write(self.record_writer)
+
+
+def mcap_writer(stream, chunk_size, library):
+    """An MCAP writer (profile ros2) whose chunks are self-describing."""
+    writer = McapWriter(stream, chunk_size=chunk_size)
+    # The library keeps its chunk builder private; a changed name fails loudly here.
+    assert isinstance(writer._Writer__chunk_builder, ChunkBuilder)
+    writer._Writer__chunk_builder = _SelfDescribingChunks()
+    writer.start(profile='ros2', library=library)
+    return writer
+
+
 def mcap_name(bag_dir):
     """`<name>_0.mcap`: the name `ros2 bag reindex` looks for."""
     return f'{Path(bag_dir).name}_0.mcap'
@@ -95,8 +129,7 @@ class BagWriter:
         self.dir.mkdir(parents=True, exist_ok=True)
         self.file = BagFile(self.dir / mcap_name(self.dir))
         self.stream = open(self.file.path, 'wb')
-        self.writer = McapWriter(self.stream, chunk_size=chunk_size)
-        self.writer.start(profile='ros2', library='hfuzzy_nav')
+        self.writer = mcap_writer(self.stream, chunk_size, 'hfuzzy_nav')
         self.schemas = {}
         self.closed = False
 
@@ -177,9 +210,11 @@ class BagMessage:
 
 
 class BagReader:
-    """A complete bag (metadata.yaml and an MCAP file with its summary)."""
+    """A complete bag (metadata.yaml and MCAP files with their footers), read
+    with every chunk's CRC checked. A damaged chunk is reported (`damaged`,
+    and a warning through `warn`) and skipped, or refused with `strict`."""
 
-    def __init__(self, bag):
+    def __init__(self, bag, strict=False, warn=None):
         path = Path(bag)
         if not path.exists():
             raise BagError(f'{path}: no such bag')
@@ -191,59 +226,69 @@ class BagReader:
             if not meta.is_file():
                 raise BagError(f'{path}: incomplete bag (no {METADATA_FILE}); '
                                f'run `hfuzzy-nav bag repair {path}`')
-            try:
-                info = yaml.safe_load(meta.read_text())['rosbag2_bagfile_information']
-                files = [path / p for p in info['relative_file_paths']]
-            except (yaml.YAMLError, KeyError, TypeError):
-                raise BagError(f'{meta}: not a rosbag2 metadata file') from None
+            files = [path / p for p in _relative_file_paths(meta)]
         else:
             files = [path]
         self.path, self.files = path, files
         self.topics = {}      # name -> (msgtype, qos string)
-        self._summaries = []
+        self.damaged = []     # (file, offset, reason)
+        self._messages = []   # BagMessage, in log-time order
         for f in files:
-            summary = _summary(f)
-            self._summaries.append((f, summary))
-            for ch in summary.channels.values():
-                schema = summary.schemas.get(ch.schema_id)
-                self.topics[ch.topic] = (schema.name if schema else '',
-                                         ch.metadata.get('offered_qos_profiles', ''))
+            found = _scan_file(f)
+            for offset, reason in found.damaged:
+                self.damaged.append((f, offset, reason))
+                if strict:
+                    raise BagError(f'{f}: damaged at byte {offset}: {reason} (--strict)')
+                if warn:
+                    warn(f'{f}: damaged at byte {offset}: {reason}; skipped')
+            names = {}
+            for cid, ch in found.channels.items():
+                schema = found.schemas.get(ch.schema_id)
+                names[cid] = (ch.topic, schema.name if schema else '')
+                self.topics.setdefault(ch.topic, (names[cid][1],
+                                                  ch.metadata.get('offered_qos_profiles', '')))
+            for m in found.messages:
+                if m.channel_id in names:
+                    topic, msgtype = names[m.channel_id]
+                    self._messages.append(BagMessage(topic, msgtype, m.log_time, m.data,
+                                                     m.publish_time))
+        self._messages.sort(key=lambda m: m.log_time_ns)   # stable: file order within a time
 
     def messages(self, topics=None):
         """BagMessages in log-time order, optionally only `topics`."""
-        for f, summary in self._summaries:
-            try:
-                with open(f, 'rb') as fh:
-                    reader = make_reader(fh)
-                    for schema, channel, message in reader.iter_messages(topics=topics,
-                                                                         log_time_order=True):
-                        yield BagMessage(channel.topic, schema.name if schema else '',
-                                         message.log_time, message.data, message.publish_time)
-            except (McapError, ValueError, EOFError, OSError) as exc:
-                raise BagError(f'{f}: corrupt MCAP data ({exc})') from None
+        wanted = set(topics) if topics else None
+        return (m for m in self._messages if wanted is None or m.topic in wanted)
 
     def counts(self):
         out = {}
-        for _, summary in self._summaries:
-            stats = summary.statistics
-            for cid, n in (stats.channel_message_counts if stats else {}).items():
-                topic = summary.channels[cid].topic
-                out[topic] = out.get(topic, 0) + n
+        for m in self._messages:
+            out[m.topic] = out.get(m.topic, 0) + 1
         return out
 
 
-def _summary(path):
+def _relative_file_paths(meta):
     try:
-        with open(path, 'rb') as fh:
-            reader = make_reader(fh)
-            summary = reader.get_summary()
-    except (McapError, ValueError, EOFError, OSError) as exc:
-        raise BagError(f'{path}: not a readable MCAP file ({exc}); '
-                       f'if it was cut short, run `hfuzzy-nav bag repair`') from None
-    if summary is None:
-        raise BagError(f'{path}: MCAP file without a summary (cut short?); '
-                       f'run `hfuzzy-nav bag repair`')
-    return summary
+        info = parse_yaml(meta.read_bytes().decode('utf-8'))['rosbag2_bagfile_information']
+        files = info['relative_file_paths']
+        if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
+            raise TypeError
+        return files
+    except (yaml.YAMLError, KeyError, TypeError, UnicodeDecodeError, OSError):
+        raise BagError(f'{meta}: not a rosbag2 metadata file') from None
+
+
+def _scan_file(path):
+    """The scan of one complete MCAP file, or a one-line BagError."""
+    try:
+        data = Path(path).read_bytes()
+    except OSError as exc:
+        raise BagError(f'{path}: cannot be read: {exc.strerror}') from None
+    found = scan(data)
+    if not found.readable:
+        raise BagError(f'{path}: not a readable MCAP file')
+    if not found.has_footer:
+        raise BagError(f'{path}: MCAP file cut short (no footer); run `hfuzzy-nav bag repair`')
+    return found
 
 
 def decode(message):
@@ -251,31 +296,10 @@ def decode(message):
     return typestore().deserialize_cdr(message.data, message.msgtype)
 
 
-def salvage(path):
-    """Schemas, channels and messages readable from the start of an MCAP file,
-    stopping quietly at the first damaged or missing record."""
-    schemas, channels, messages = {}, {}, []
-
-    def take(record):
-        if isinstance(record, Schema):
-            schemas[record.id] = record
-        elif isinstance(record, Channel):
-            channels[record.id] = record
-        elif isinstance(record, Message):
-            messages.append(record)
-
-    try:
-        with open(path, 'rb') as fh:
-            for record in StreamReader(fh, skip_magic=False, emit_chunks=False).records:
-                take(record)
-    except (McapError, ValueError, EOFError, OSError, KeyError, IndexError, AssertionError,
-            Exception):  # noqa: BLE001 - a cut file fails in many ways; what was read stays
-        pass
-    return schemas, channels, messages
-
-
-def repair(bag):
-    """Rewrite a bag from what its MCAP file still holds; returns (path, counts)."""
+def repair(bag, warn=lambda line: None):
+    """Rewrite a bag from what its MCAP file still holds (every chunk whose CRC
+    holds, those after a damaged one too); returns (path, counts). `warn` gets
+    a line for each damaged part skipped."""
     path = Path(bag)
     if not path.exists():
         raise BagError(f'{path}: no such bag')
@@ -285,15 +309,18 @@ def repair(bag):
     if not files:
         raise BagError(f'{bag_dir}: no .mcap file to repair')
     src = files[0]
-    schemas, channels, messages = salvage(src)
+    try:
+        found = scan(src.read_bytes())
+    except OSError as exc:
+        raise BagError(f'{src}: cannot be read: {exc.strerror}') from None
+    schemas, channels, messages = found.schemas, found.channels, found.messages
     if not channels:
         raise BagError(f'{src}: no MCAP channels could be read: nothing to repair')
     damaged = src.with_name(src.stem + '.damaged.mcap')
     src.replace(damaged)
     out = BagFile(src)
     with open(src, 'wb') as fh:
-        writer = McapWriter(fh, chunk_size=1024 * 1024)
-        writer.start(profile='ros2', library='hfuzzy_nav repair')
+        writer = mcap_writer(fh, 1024 * 1024, 'hfuzzy_nav repair')
         schema_ids = {sid: writer.register_schema(s.name, s.encoding, s.data)
                       for sid, s in schemas.items()}
         topic_of = {}
@@ -315,12 +342,19 @@ def repair(bag):
         writer.finish()
     write_metadata(bag_dir, [out])
     damaged.unlink()
+    for offset, reason in found.damaged:
+        warn(f'{src}: skipped at byte {offset}: {reason}')
     return bag_dir, {t.name: t.count for t in out.topics.values()}
+
+
+def warn_stderr(line):
+    """Where readers report the damaged parts they skip."""
+    print(f'warning: {line}', file=sys.stderr)
 
 
 def print_info(bag):
     """`hfuzzy-nav bag info`: topics, types and message counts."""
-    reader = BagReader(bag)
+    reader = BagReader(bag, warn=warn_stderr)
     counts = reader.counts()
     print(f'{bag}: {sum(counts.values())} messages')
     for topic, (msgtype, _) in sorted(reader.topics.items()):
@@ -329,7 +363,7 @@ def print_info(bag):
 
 def print_repair(bag):
     """`hfuzzy-nav bag repair`: rewrite a damaged bag, print what it kept."""
-    path, counts = repair(bag)
+    path, counts = repair(bag, warn=print)
     print(f'repaired {path}: {sum(counts.values())} messages')
     for topic, n in sorted(counts.items()):
         print(f'  {topic:<32} {n:8d}')

@@ -12,11 +12,11 @@ from sim_plant.open_loop import (TRAJECTORY_COLUMNS, read_voltage_csv, run_open_
 from sim_plant.robot import load_robot
 
 
-def replay_bag_voltages(robot, bag):
+def replay_bag_voltages(robot, bag, strict=False):
     """(trajectory, deviation in m per recorded sample, RunData): the plant,
     at rest at the bag's pose at its first voltage, driven by the bag's
     wheel_voltages (held between messages)."""
-    run = load_run(bag)
+    run = load_run(bag, strict)
     if run.volts.shape[0] < 2:
         raise HfuzzyError(f'{bag}: no wheel_voltages recorded')
     truth = run.truth
@@ -34,12 +34,12 @@ def replay_bag_voltages(robot, bag):
     return traj, np.hypot(mx - tt[:, 1], my - tt[:, 2])[inside], run
 
 
-def plant_command(voltages, bag, robot_file, assignments, csv_path, json_path):
+def plant_command(voltages, bag, robot_file, assignments, csv_path, json_path, strict=False):
     _, _, plant_ov, _ = split_overrides(['plant.' + s if not s.startswith('plant.') else s
                                          for s in assignments or ()])
     robot = load_robot(robot_file, plant_ov, '--set plant')
     if bag:
-        traj, dev, run = replay_bag_voltages(robot, bag)
+        traj, dev, run = replay_bag_voltages(robot, bag, strict)
         print(f'model driven by {run.volts.shape[0]} recorded wheel_voltages: deviation from '
               f'{run.truth_topic} max {dev.max():.4f} m, final {dev[-1]:.4f} m')
     else:

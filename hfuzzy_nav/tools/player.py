@@ -8,7 +8,7 @@ import yaml
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from hfuzzy_nav.tools.bag import BagReader
+from hfuzzy_nav.tools.bag import BagReader, warn_stderr
 from hfuzzy_nav.core.errors import HfuzzyError
 from hfuzzy_nav.ros.conversions import s_to_stamp
 from hfuzzy_nav.ros.common import message_class
@@ -29,11 +29,12 @@ def parse_remaps(remaps):
 
 
 class Player(Node):
-    def __init__(self, bag, context, rate=1.0, topics=None, remaps=None, publish_clock=False):
+    def __init__(self, bag, context, rate=1.0, topics=None, remaps=None, publish_clock=False,
+                 strict=False):
         super().__init__('bag_player', context=context)
-        if not rate > 0.0:
-            raise HfuzzyError(f'--rate: must be > 0, got {rate}')
-        self.reader = BagReader(bag)
+        if not 0.01 <= rate <= 100.0:
+            raise HfuzzyError(f'--rate: must be in [0.01, 100], got {rate}')
+        self.reader = BagReader(bag, strict=strict, warn=warn_stderr)
         self.rate = rate
         known = self.reader.topics
         if topics:
@@ -88,16 +89,19 @@ class Player(Node):
         return sent
 
 
-def play(bag, rate=1.0, topics=None, remaps=None, loop=False, publish_clock=False, delay_s=1.0):
+def play(bag, rate=1.0, topics=None, remaps=None, loop=False, publish_clock=False, delay_s=1.0,
+         strict=False):
     """`hfuzzy-nav play`: publish the bag once (or until Ctrl-C with `loop`)."""
     remaps = parse_remaps(remaps)
+    if not 0.0 <= delay_s <= 60.0:
+        raise HfuzzyError(f'--delay: must be in [0, 60] s, got {delay_s}')
     context = rclpy.Context()
     rclpy.init(context=context)
     executor = rclpy.executors.SingleThreadedExecutor(context=context)
     player = None
     try:
         player = Player(bag, context, rate=rate, topics=topics, remaps=remaps,
-                        publish_clock=publish_clock)
+                        publish_clock=publish_clock, strict=strict)
         executor.add_node(player)
         loops = 0
         while True:

@@ -1,0 +1,141 @@
+"""A damage-tolerant reading of one MCAP file: its records walked in order,
+every chunk's CRC checked, a damaged chunk reported with its offset and
+skipped, and the walk picked up again at the next chunk that checks out.
+Only messages from chunks whose CRC holds are returned, so a flipped bit is
+never read as data. Schemas and channels come from the chunks, and from the
+summary section when the footer's CRC vouches for it."""
+import struct
+import zlib
+from dataclasses import dataclass, field
+from io import BytesIO
+
+from mcap.data_stream import ReadDataStream
+from mcap.opcode import Opcode
+from mcap.records import Channel, Chunk, Footer, Message, Schema
+from mcap.stream_reader import breakup_chunk
+
+MAGIC = b'\x89MCAP0\r\n'
+_HEAD = struct.Struct('<BQ')          # opcode, record length
+_FOOTER_LENGTH = 8 + 8 + 4
+_MIN_CHUNK_LENGTH = 8 + 8 + 8 + 4 + 4 + 8
+_OPCODES = {int(op) for op in Opcode}
+
+
+@dataclass
+class Scan:
+    schemas: dict = field(default_factory=dict)     # id -> Schema
+    channels: dict = field(default_factory=dict)    # id -> Channel
+    messages: list = field(default_factory=list)    # Message records of good chunks, file order
+    chunks: list = field(default_factory=list)      # (offset, message count) of good chunks
+    damaged: list = field(default_factory=list)     # (offset, reason)
+    has_magic: bool = False
+    has_footer: bool = False
+
+    @property
+    def readable(self):
+        """Whether anything of an MCAP file was found at all."""
+        return self.has_magic or bool(self.chunks) or self.has_footer
+
+
+def scan(data):
+    """Scan the bytes of an MCAP file."""
+    out = Scan(has_magic=data[:len(MAGIC)] == MAGIC)
+    end = len(data)
+    if data[-len(MAGIC):] == MAGIC and end >= 2 * len(MAGIC):
+        end -= len(MAGIC)
+    pos = len(MAGIC) if out.has_magic else 0
+    if not out.has_magic:
+        out.damaged.append((0, 'no MCAP magic at the start'))
+        pos = _next_chunk(data, 0, end)
+    while pos is not None and pos + _HEAD.size <= end:
+        op, length = _HEAD.unpack_from(data, pos)
+        body_start, body_end = pos + _HEAD.size, pos + _HEAD.size + length
+        if op not in _OPCODES or body_end > end:
+            out.damaged.append((pos, 'unreadable record header' if body_end <= end
+                                else 'record runs past the end of the file (cut short?)'))
+            pos = _next_chunk(data, pos + 1, end)
+            continue
+        if op == Opcode.CHUNK:
+            records, reason = _chunk_records(data[body_start:body_end])
+            if records is None:
+                out.damaged.append((pos, reason))
+                pos = _next_chunk(data, pos + 1, end)
+                continue
+            n = 0
+            for record in records:
+                if isinstance(record, Message):
+                    out.messages.append(record)
+                    n += 1
+                else:
+                    _keep(out, record)
+            out.chunks.append((pos, n))
+        elif op == Opcode.FOOTER:
+            out.has_footer = length == _FOOTER_LENGTH
+            if out.has_footer:
+                _summary(data, pos, out)
+            break
+        pos = body_end
+    return out
+
+
+def _chunk_records(body):
+    """(records, None) of a chunk whose CRC holds, or (None, reason)."""
+    if len(body) < _MIN_CHUNK_LENGTH:
+        return None, 'chunk too short'
+    try:
+        chunk = Chunk.read(ReadDataStream(BytesIO(body)))
+        if chunk.uncompressed_crc == 0:
+            return None, 'chunk without a CRC: cannot be trusted'
+        return breakup_chunk(chunk, validate_crc=True), None
+    except Exception as exc:  # noqa: BLE001 - zstd, lz4, struct and CRC errors alike
+        return None, f'damaged chunk ({type(exc).__name__})'
+
+
+def _next_chunk(data, start, end):
+    """The offset of the next chunk record at or after `start` whose CRC holds, or None."""
+    op = bytes([Opcode.CHUNK])
+    pos = data.find(op, start, end)
+    while pos != -1:
+        if pos + _HEAD.size <= end:
+            length = _HEAD.unpack_from(data, pos)[1]
+            stop = pos + _HEAD.size + length
+            if _MIN_CHUNK_LENGTH <= length and stop <= end:
+                records, _ = _chunk_records(data[pos + _HEAD.size:stop])
+                if records is not None:
+                    return pos
+        pos = data.find(op, pos + 1, end)
+    return None
+
+
+def _keep(out, record):
+    if isinstance(record, Schema):
+        out.schemas.setdefault(record.id, record)
+    elif isinstance(record, Channel):
+        out.channels.setdefault(record.id, record)
+
+
+def _summary(data, footer_pos, out):
+    """Schemas and channels of the summary section, if the footer's CRC vouches for it."""
+    try:
+        footer = Footer.read(ReadDataStream(BytesIO(data[footer_pos + _HEAD.size:])))
+    except Exception:  # noqa: BLE001
+        return
+    start = footer.summary_start
+    if not start or footer.summary_crc == 0 or not 0 < start < footer_pos:
+        return
+    covered = data[start:footer_pos + _HEAD.size + 16]   # up to the CRC field
+    if zlib.crc32(covered) != footer.summary_crc:
+        out.damaged.append((start, 'summary section fails its CRC: not used'))
+        return
+    pos = start
+    while pos + _HEAD.size <= footer_pos:
+        op, length = _HEAD.unpack_from(data, pos)
+        body = data[pos + _HEAD.size:pos + _HEAD.size + length]
+        try:
+            if op == Opcode.SCHEMA:
+                _keep(out, Schema.read(ReadDataStream(BytesIO(body))))
+            elif op == Opcode.CHANNEL:
+                _keep(out, Channel.read(ReadDataStream(BytesIO(body))))
+        except Exception:  # noqa: BLE001 - the CRC held, so this is not expected
+            return
+        pos += _HEAD.size + length

@@ -1,0 +1,80 @@
+"""Bags survive damage: 100 random bit flips and truncations of a recorded
+MCAP file never give a traceback, never yield a damaged message as good, and
+`bag repair` keeps every chunk the damage did not touch."""
+import random
+import shutil
+
+import pytest
+
+from hfuzzy_nav.tools.bag import BagError, BagReader, repair
+from hfuzzy_nav.tools.bag_scan import scan
+from test_bag_format import write_bag
+
+TRIALS = 100
+
+
+@pytest.fixture(scope='module')
+def original(tmp_path_factory):
+    bag = tmp_path_factory.mktemp('fuzz') / 'orig'
+    write_bag(bag, n=3000)
+    data = (bag / 'orig_0.mcap').read_bytes()
+    found = scan(data)
+    assert len(found.chunks) >= 8 and not found.damaged
+    messages = {(m.topic, m.log_time_ns, bytes(m.data)) for m in BagReader(bag).messages()}
+    # Each chunk: its byte range and the messages in it.
+    by_chunk, k = [], 0
+    offsets = [off for off, _ in found.chunks]
+    for i, (offset, n) in enumerate(found.chunks):
+        end = offsets[i + 1] if i + 1 < len(offsets) else len(data)
+        by_chunk.append((offset, end, found.messages[k:k + n]))
+        k += n
+    topics = {cid: ch.topic for cid, ch in found.channels.items()}
+    return bag, data, messages, by_chunk, topics
+
+
+def damage(data, rng):
+    """(damaged bytes, touched(start, end) telling whether a byte range was hit, what was done)."""
+    if rng.random() < 0.3:
+        cut = rng.randrange(len(data))
+        return data[:cut], (lambda start, end: end > cut), f'truncated at {cut}'
+    out = bytearray(data)
+    flipped = sorted({rng.randrange(len(data)) for _ in range(rng.randint(1, 3))})
+    for i in flipped:
+        out[i] ^= 1 << rng.randrange(8)
+    return bytes(out), (lambda start, end: any(start <= i < end for i in flipped)), \
+        f'bits flipped at {flipped}'
+
+
+def test_no_damage_is_read_as_data_and_repair_keeps_every_intact_chunk(original, tmp_path):
+    bag, data, good, by_chunk, topics = original
+    rng = random.Random(20261213)
+    seen = {'refused': 0, 'damage reported': 0, 'intact chunks kept': 0}
+    for trial in range(TRIALS):
+        damaged, touched, what = damage(data, rng)
+        work = tmp_path / f't{trial}'
+        shutil.copytree(bag, work)
+        mcap = work / 'orig_0.mcap'
+        (work / 'orig_0.mcap').write_bytes(damaged)
+        try:
+            reader = BagReader(work)
+            got = {(m.topic, m.log_time_ns, bytes(m.data)) for m in reader.messages()}
+            assert got <= good, f'{what}: a damaged message was read as good'
+            seen['damage reported'] += bool(reader.damaged)
+        except BagError:
+            seen['refused'] += 1   # one line for the user: cut short, unreadable
+        intact = [msgs for start, end, msgs in by_chunk if not touched(start, end)]
+        try:
+            repair(work)
+        except BagError:
+            assert not intact, f'{what}: repair gave up with intact chunks left'
+            continue
+        kept = {(m.topic, m.log_time_ns, bytes(m.data)) for m in BagReader(work).messages()}
+        assert kept <= good, f'{what}: repair kept a damaged message'
+        for msgs in intact:
+            for m in msgs:
+                assert (topics[m.channel_id], m.log_time, bytes(m.data)) in kept, \
+                    f'{what}: repair lost an intact chunk'
+            seen['intact chunks kept'] += 1
+        assert mcap.is_file()
+    # The campaign exercised all three outcomes.
+    assert all(seen.values()), seen
