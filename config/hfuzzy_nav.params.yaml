@@ -25,7 +25,7 @@
 /**/velocity_controller:
   ros__parameters:
     cmd_vel_stamped: false            # true: geometry_msgs/TwistStamped (diff_drive_controller style)
-    cmd_vel_timeout_s: 0.5
+    cmd_vel_timeout_s: 0.3
     encoder_timeout_s: 0.1
     left_joint: left_wheel_joint
     right_joint: right_wheel_joint

@@ -61,6 +61,8 @@ def cmd_bench(args):
     from hfuzzy_nav.tools import bench
     if args.bench_command == 'control':
         bench.control_command(args.out)
+    elif args.bench_command == 'faults':
+        bench.faults_command(args.out)
     else:
         bench.compute_command(args.out, json_path=args.json, graph=not args.no_graph,
                               graph_duration_s=args.graph_duration)
@@ -148,6 +150,9 @@ def build_parser():
     q.add_argument('--json', help='write the figures here instead')
     q.add_argument('--no-graph', action='store_true', help='skip the DDS figures')
     q.add_argument('--graph-duration', type=float, default=60.0, help='seconds of graph run')
+    q = bench_sub.add_parser('faults', help='the fault campaign: dead nodes, a killed launcher, '
+                             'hostile inputs (about 2 minutes)')
+    q.add_argument('--out', default='bench', help='directory for faults.md/.json')
     p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser('params', help="check (or --write) the README's parameter tables "

@@ -70,3 +70,20 @@ def test_wheel_rates_differentiate_successive_readings_and_skip_repeats():
     assert rates.update(1.04, 2.02, 0.01) == pytest.approx((4.0, 2.0))
     assert rates.update(1.05, 2.03, 0.0) is None         # a repeated stamp gives no speed
     assert rates.update(1.06, 2.04, 0.01) == pytest.approx((1.0, 1.0))
+
+
+def test_the_encoder_gate_skips_glitches_and_future_stamps_and_recovers():
+    from hfuzzy_nav.core.dead_reckoning import EncoderGate
+    gate = EncoderGate(max_wheel_speed_radps=200.0, max_gap_s=1.0, restart_after=3)
+    assert gate.check(0.00, 0.0, 0.0)[0] == 'restart'
+    assert gate.check(0.01, 0.04, 0.04)[:2] == ('use', pytest.approx(0.01))
+    verdict, _, reason = gate.check(0.02, 1e6, 0.08)
+    assert verdict == 'skip' and 'wheel speed' in reason           # a 1e6 rad jump
+    assert gate.check(0.03, 0.12, 0.12)[:2] == ('use', pytest.approx(0.02))   # recovers at once
+    assert gate.check(1000.0, 0.16, 0.16, now_s=0.04)[0] == 'skip'  # stamped in the future
+    assert gate.check(0.04, 0.16, 0.16, now_s=0.04)[0] == 'use'
+    assert gate.check(0.05, math.nan, 0.2)[0] == 'skip'
+    for t in (0.01, 0.02):                                           # stamps going back
+        assert gate.check(t, 0.2, 0.2)[0] == 'skip'
+    assert gate.check(0.03, 0.2, 0.2)[0] == 'restart'                # the source restarted
+    assert gate.check(5.0, 0.3, 0.3)[0] == 'restart'                 # after a gap

@@ -45,3 +45,27 @@ def test_bad_scenarios_are_refused_naming_the_key(data, match):
 def test_missing_scenario_file():
     with pytest.raises(ConfigError, match='not found'):
         load_scenario('/nonexistent/x.yaml')
+
+
+def test_files_that_would_exhaust_the_machine_are_refused_at_once(tmp_path):
+    import time
+    from hfuzzy_nav.core.config import load_yaml
+    bomb = tmp_path / 'bomb.yaml'
+    bomb.write_text('a: &a ["x","x","x","x","x","x","x","x","x"]\n'
+                    + ''.join(f'{c}: &{c} [*{p},*{p},*{p},*{p},*{p},*{p},*{p},*{p},*{p}]\n'
+                              for p, c in zip('abcdefgh', 'bcdefghi')))
+    big = tmp_path / 'big.yaml'
+    big.write_text('a: "' + 'x' * (2 * 1024 * 1024) + '"\n')
+    for path, match in ((bomb, 'aliases are not allowed'), (big, 'larger than')):
+        t0 = time.monotonic()
+        with pytest.raises(ConfigError, match=match):
+            load_yaml(path)
+        assert time.monotonic() - t0 < 5.0
+    with pytest.raises(ConfigError, match=r'duration_s: must be <= 3600'):
+        scenario_from_dict({'speed_mps': 0.5, 'path': [{'line': {'length_m': 1}}],
+                            'duration_s': 1e9}, 's.yaml')
+
+
+def test_1e9_is_read_as_the_number_it_looks_like():
+    from hfuzzy_nav.core.config import parse_yaml
+    assert parse_yaml('a: 1e9\nb: 2.5E-3\n') == {'a': 1e9, 'b': 0.0025}

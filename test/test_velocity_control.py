@@ -58,3 +58,20 @@ def test_integral_action_removes_a_steady_error_and_does_not_wind_up():
         vc.step(5.0, 0.0, 0.0, 0.0)  # unreachable: saturated for 10 s
     assert lin.integral_V < 24.0 + 1e-9
     assert math.isfinite(lin.integral_V)
+
+
+def test_an_absurd_command_resets_the_loops_instead_of_poisoning_them():
+    vc = load_preset('enhanced').make_velocity_controller(24.0)
+    for _ in range(20):
+        vc.step(0.5, 0.2, 0.4, 0.1)
+    assert vc.step(1e308, 0.0, 0.4, 0.1) == (0.0, 0.0) and vc.resets == 1
+    for _ in range(5):
+        left, right = vc.step(0.5, 0.2, 0.4, 0.1)
+    assert math.isfinite(left) and math.isfinite(right) and abs(left) <= 24.0
+
+
+def test_the_integral_is_a_bounded_state():
+    vc = load_preset('enhanced').make_velocity_controller(24.0)
+    for _ in range(100000):   # 1000 s of a stalled wheel
+        vc.step(1.0, 0.0, 0.0, 0.0)
+    assert abs(vc.linear.integral_V) <= 24.0

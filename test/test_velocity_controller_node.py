@@ -70,7 +70,7 @@ def test_velocity_controller_stops_on_stale_cmd(probe, controller):
     send(probe, cmd, 0.8)
     assert volts[-1].data[0] > 1.0 and volts[-1].data[1] > 1.0  # driving
     del volts[:]
-    probe.spin_for(0.3)       # within cmd_vel_timeout_s = 0.5: still driving
+    probe.spin_for(0.15)      # within cmd_vel_timeout_s = 0.3: still driving
     assert volts and volts[-1].data[0] > 1.0
     probe.spin_for(0.5)       # now stale
     assert list(volts[-1].data) == [0.0, 0.0]
@@ -94,8 +94,8 @@ def test_velocity_controller_drops_nan_commands(probe, controller):
     volts, cmd, _ = controller
     send(probe, cmd, 0.8, seconds=0.4)
     good = volts[-1].data[0]
-    send(probe, cmd, math.nan, seconds=0.15)
-    send(probe, cmd, 0.8, w=math.inf, seconds=0.15)
+    send(probe, cmd, math.nan, seconds=0.08)     # both within cmd_vel_timeout_s = 0.3
+    send(probe, cmd, 0.8, w=math.inf, seconds=0.08)
     assert all(math.isfinite(v) for m in volts for v in m.data)
     assert volts[-1].data[0] == pytest.approx(good, abs=1.0)  # still following the last good one
     probe.spin_for(0.4)  # dropped commands do not refresh cmd_vel: now it is stale
@@ -144,3 +144,14 @@ def test_twist_stamped_commands_when_configured(probe, procs):
         assert volts and volts[-1].data[0] > 1.0
     finally:
         enc.stop()
+
+
+def test_absurd_commands_are_dropped_and_reported_on_diagnostics(probe, controller):
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
+    volts, cmd, _ = controller
+    diags = probe.subscribe(DiagnosticArray, '/diagnostics')
+    send(probe, cmd, 0.8, seconds=0.3)
+    send(probe, cmd, 1e308, seconds=0.1)   # finite, but no robot drives at 1e308 m/s
+    assert all(abs(v) <= 24.0 for m in volts for v in m.data)
+    probe.spin_until(lambda: any(s.level == DiagnosticStatus.WARN and 'cmd_vel' in s.message
+                                 for d in diags for s in d.status), 5.0, 'a WARN on /diagnostics')

@@ -69,8 +69,10 @@ class EncoderGate:
         """(verdict, dt since the last reading used, reason for a skip or restart)."""
         verdict, reason, may_restart = self._judge(t_s, left_rad, right_rad, now_s)
         if verdict == self.SKIP:
+            if not may_restart:   # NaN or future stamps: never a reading to restart from
+                return verdict, 0.0, reason
             self.skipped += 1
-            if self.skipped < self.restart_after or not may_restart:
+            if self.skipped < self.restart_after:
                 return verdict, 0.0, reason
             verdict, reason = self.RESTART, f'{self.skipped} readings in a row skipped ({reason})'
         dt = 0.0 if self.last is None or verdict == self.RESTART else t_s - self.last[0]

@@ -204,7 +204,7 @@ class SampledReference:
                      (self.x, self.y, self.theta, self.v, self.w))
 
     def at(self, t):
-        return tuple(float(a) for a in self.at_times([t]))
+        return tuple(float(a[0]) for a in self.at_times([t]))
 
     def path_points(self, spacing_m=0.01):
         """The path resampled by arc length: (x, y, theta, turn_sign) arrays,

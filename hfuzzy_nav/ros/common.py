@@ -3,6 +3,7 @@ callbacks that cannot kill the spin, counted drops, /diagnostics at 1 Hz),
 bounds on what arrives, and a main() that starts, spins and stops cleanly."""
 import math
 import os
+import signal
 import sys
 import traceback
 
@@ -12,6 +13,8 @@ from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 
+from hfuzzy_nav.core.config import load_yaml
+from hfuzzy_nav.core.errors import ConfigError
 from hfuzzy_nav.ros.graph import PARENT_PID_ENV
 from hfuzzy_nav.ros.parameters import StartupError, declare, refuse_unknown_overrides
 from hfuzzy_nav.ros.qos import CONTROL_QOS
@@ -95,7 +98,7 @@ class HfuzzyNode(GuardedNode):
             level = DiagnosticStatus.WARN
             message = 'dropped or failed in the last second: ' + ', '.join(
                 f'{k} {n}' for k, n in sorted(fresh.items()))
-        status = DiagnosticStatus(level=bytes([level]), name=self.get_fully_qualified_name(),
+        status = DiagnosticStatus(level=level, name=self.get_fully_qualified_name(),
                                   message=message, hardware_id=self.entry.name)
         status.values = [KeyValue(key=str(k), value=str(v)) for k, v in
                          {**values, **{f'dropped {k}': n for k, n in self.dropped.items()},
@@ -124,6 +127,28 @@ def within(limit, *values):
     return all(-limit <= v <= limit for v in values)   # NaN fails both comparisons
 
 
+def _note_stop_signals():
+    """A list that gets each SIGINT or SIGTERM received; the handlers in place
+    (rclpy's) still run."""
+    seen = []
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        previous = signal.getsignal(sig)
+        if not callable(previous):
+            continue
+
+        def note(signum, frame, previous=previous):
+            seen.append(signum)
+            previous(signum, frame)
+        signal.signal(sig, note)
+    return seen
+
+
+def _params_files(argv):
+    """The files of --params-file arguments after --ros-args."""
+    ros = argv[argv.index('--ros-args') + 1:] if '--ros-args' in argv else []
+    return [ros[i + 1] for i, a in enumerate(ros[:-1]) if a == '--params-file']
+
+
 def run(node_class, args=None):
     """Create the node, spin until Ctrl-C or SIGTERM, shut down cleanly.
 
@@ -133,12 +158,19 @@ def run(node_class, args=None):
     """
     name = node_class.entry.name
     try:
+        for path in _params_files(sys.argv if args is None else args):
+            load_yaml(path)   # rcl would print its own multi-line parse errors
+    except ConfigError as exc:
+        print(f'[{name}] error: {exc}', file=sys.stderr)
+        return 2
+    try:
         rclpy.init(args=args)
     except Exception as exc:  # noqa: BLE001 - rcl's parse errors come as several types
         text = str(exc).strip().splitlines()
         print(f'[{name}] error: bad --ros-args: {text[0] if text else type(exc).__name__}',
               file=sys.stderr)
         return 2
+    stop_signals = _note_stop_signals()
     node = None
     code = 0
     try:
@@ -152,8 +184,8 @@ def run(node_class, args=None):
         pass
     except RuntimeError as exc:
         # A SIGINT that lands while rclpy converts a message surfaces as a
-        # RuntimeError from pybind11 after the signal handler shut the context down.
-        if rclpy.ok():
+        # RuntimeError from pybind11 instead of KeyboardInterrupt.
+        if rclpy.ok() and not stop_signals:
             raise
         print(f'[{name}] shutdown interrupted rclpy ({exc}); stopped cleanly', file=sys.stderr)
     finally:

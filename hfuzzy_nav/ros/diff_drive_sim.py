@@ -1,5 +1,6 @@
 """diff_drive_sim: the simulated robot as a node. wheel_voltages in;
-joint_states (encoders) and ground_truth/odom out, every publish_period_s of
+joint_states (encoders), ground_truth/odom and wheel_voltages_applied (what
+the motors got over the last period) out, every publish_period_s of
 simulated time, optionally with /clock so the graph runs on sim time at a
 chosen real-time factor.
 
@@ -67,6 +68,8 @@ class DiffDriveSimNode(HfuzzyNode):
         self.ticks = 0
         self.first_tick_wall = None
         self.js_pub = self.create_publisher(JointState, 'joint_states', CONTROL_QOS)
+        self.applied_pub = self.create_publisher(Float64MultiArray, 'wheel_voltages_applied',
+                                                 CONTROL_QOS)
         self.gt_pub = self.create_publisher(Odometry, 'ground_truth/odom', CONTROL_QOS)
         self.clock_pub = (self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
                           if self.p['publish_clock'] else None)
@@ -96,6 +99,7 @@ class DiffDriveSimNode(HfuzzyNode):
         volts = (0.0, 0.0) if stale else self.volts   # what a motor driver's watchdog does
         for _ in range(self.substeps):
             self.plant.step(*volts)
+        self.applied_pub.publish(Float64MultiArray(data=[float(volts[0]), float(volts[1])]))
         self.sim_time_s = (self.ticks + 1) * self.p['publish_period_s']
         self.ticks += 1
         self.publish_state()

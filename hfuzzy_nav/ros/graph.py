@@ -118,7 +118,7 @@ NODES = (
                   Param('cmd_vel_stamped', 'bool', '', 'subscribe to geometry_msgs/TwistStamped '
                         'instead of Twist', default=False, read_only=True),
                   Param('cmd_vel_timeout_s', 'double', 's', 'older commands are stale: the wheels '
-                        'get 0 V', default=0.5, low=0.01, high=60.0),
+                        'get 0 V', default=0.3, low=0.01, high=60.0),
                   Param('encoder_timeout_s', 'double', 's', 'no joint_states for this long (wall '
                         'clock): 0 V', default=0.1, low=0.01, high=60.0),
                   *COMMAND_LIMITS,

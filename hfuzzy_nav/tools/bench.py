@@ -385,7 +385,10 @@ def control_command(out_dir):
 
 def compute_command(out_dir, json_path=None, graph=True, graph_duration_s=60.0):
     """`hfuzzy-nav bench compute`: the figures, printed and written as .json and .txt."""
+    from hfuzzy_nav.core.errors import HfuzzyError
     from hfuzzy_nav.tools.result_files import write_json
+    if not 1.0 <= graph_duration_s <= 3600.0:
+        raise HfuzzyError(f'--graph-duration: must be in [1, 3600] s, got {graph_duration_s}')
     figures = bench_compute(graph=graph, graph_duration_s=graph_duration_s)
     text = format_compute(figures)
     print(text)
@@ -393,3 +396,16 @@ def compute_command(out_dir, json_path=None, graph=True, graph_duration_s=60.0):
     write_json(out, figures)
     out.with_suffix('.txt').write_text(text + '\n')
     print(f'written: {out}')
+
+
+def faults_command(out_dir):
+    """`hfuzzy-nav bench faults`: the fault campaign, printed and written as .md and .json."""
+    from hfuzzy_nav.tools.faults import format_rows, run_campaign
+    from hfuzzy_nav.tools.result_files import write_json
+    rows = run_campaign(progress=lambda m: print(m, file=sys.stderr))
+    table = format_rows(rows)
+    print(table)
+    out = Path(out_dir)
+    write_json(out / 'faults.json', rows)
+    (out / 'faults.md').write_text('# hfuzzy-nav bench faults\n\n' + table + '\n')
+    print(f'written: {out / "faults.md"}')

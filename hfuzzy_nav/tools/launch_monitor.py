@@ -12,8 +12,10 @@ from std_msgs.msg import Float64MultiArray
 from hfuzzy_nav.core.metrics import tracking_metrics
 from hfuzzy_nav.ros.conversions import path_to_reference, quaternion_to_yaw, stamp_to_s
 from hfuzzy_nav.ros.common import GuardedNode
+from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.qos import CONTROL_QOS, LATCHED_QOS
 
+PATH_FRAME = node('fuzzy_steering').schema.by_name['frame_id'].default
 COUNTED = {'joint_states': JointState, 'wheel_voltages': Float64MultiArray, 'cmd_vel': Twist,
            'odom': Odometry}
 
@@ -44,8 +46,9 @@ class RunMonitor(GuardedNode):
                                  quaternion_to_yaw(p.orientation), tw.linear.x, tw.angular.z))
 
     def on_path(self, msg):
-        if msg.poses:
-            self.reference, self.start_s = path_to_reference(msg)
+        """The path the steering follows: the newest valid one in its frame."""
+        if msg.poses and msg.header.frame_id == PATH_FRAME:
+            self.reference, self.start_s = path_to_reference(msg)   # invalid: raises, logged
 
     def sim_now_s(self):
         return self.get_clock().now().nanoseconds * 1e-9

@@ -1,0 +1,40 @@
+"""The fault suite: every node a process over DDS, faults injected mid-run
+(hfuzzy_nav/tools/faults.py; `hfuzzy-nav bench faults` prints the table)."""
+import signal
+
+import pytest
+
+from hfuzzy_nav.tools import faults
+
+
+@pytest.mark.parametrize('victim', ['velocity_controller', 'fuzzy_steering', 'odometry',
+                                    'diff_drive_sim'])
+def test_a_dead_node_brings_the_wheels_to_0_V_within_0_6_s(tmp_path, victim):
+    row = faults.node_fault(victim, tmp_path)
+    assert row['time_to_0V_s'] is not None and row['time_to_0V_s'] <= 0.6, row
+    assert row['distance_after_m'] < 0.6, row
+
+
+def test_a_dead_path_publisher_changes_nothing(tmp_path):
+    row = faults.node_fault('path_publisher', tmp_path)
+    assert row['time_to_0V_s'] is None and row['distance_after_m'] > 0.5, row  # still tracking
+
+
+@pytest.mark.parametrize('sig, limit_s', [(signal.SIGKILL, 2.0), (signal.SIGTERM, 2.0),
+                                          (signal.SIGHUP, 2.0)])
+def test_the_launcher_takes_its_nodes_with_it(tmp_path, sig, limit_s):
+    row = faults.launcher_fault(sig, tmp_path)
+    assert not row['left_running'], row
+    assert row['time_to_all_stopped_s'] <= limit_s, row
+    if sig != signal.SIGKILL:
+        assert row['launcher_exit'] == 130, row
+
+
+def test_hostile_inputs_are_dropped_and_tracking_is_unchanged(tmp_path):
+    row = faults.topic_faults(tmp_path, duration_s=8.0)
+    assert row['injected_rounds'] > 50, row
+    assert not row['bad_outputs'], row
+    assert set(row['outputs_checked']) == {'wheel_voltages', 'wheel_voltages_applied', 'cmd_vel',
+                                           'odom'}, row
+    clean = row['clean_max_position_error_m']
+    assert abs(row['max_position_error_m'] - clean) <= 0.1 * clean, row
