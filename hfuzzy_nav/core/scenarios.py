@@ -3,8 +3,9 @@ profiles), an initial pose offset, a duration and plant overrides."""
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from hfuzzy_nav.core.config import Section, config_dir, finite_number, load_yaml, set_dotted
+from hfuzzy_nav.core.config import Section, config_dir, load_yaml, set_dotted
 from hfuzzy_nav.core.errors import ConfigError
+from hfuzzy_nav.core.schema import Param, Schema
 from hfuzzy_nav.core.reference import (PathReference, SegmentPath, TrapezoidSpeed, VelocityProfileReference,
                         arc, line)
 
@@ -16,8 +17,47 @@ MAX_RATE_RADPS = 10.0
 MAX_LENGTH_M = 10_000.0
 MAX_SEGMENTS = 10_000
 MAX_PROFILE_POINTS = 100_000
-SCENARIO_KEYS = {'name', 'description', 'mode', 'path', 'speed_mps', 'accel_mps2', 'v_mps',
-                 'w_radps', 'initial_pose', 'duration_s', 'plant'}
+
+# Every key of a scenario file; `[k]` is the k-th item of a list.
+SCENARIO_SCHEMA = Schema('Scenarios (`config/scenarios/*.yaml`)', [
+    Param('name', 'string', '', 'the name results carry (default: the file name)', read_only=True),
+    Param('description', 'string', '', 'what the scenario is', default='', read_only=True),
+    Param('mode', 'string', '', 'position: follow a path; velocity: v and w profiles (Fig. 6)',
+          default='position', choices=('position', 'velocity'), read_only=True),
+    Param('path[k].line.length_m', 'double', 'm', 'a straight segment (position mode)',
+          low=0.0, low_open=True, high=MAX_LENGTH_M, read_only=True),
+    Param('path[k].arc.radius_m', 'double', 'm', 'an arc segment: its radius', low=0.0,
+          low_open=True, high=MAX_LENGTH_M, read_only=True),
+    Param('path[k].arc.angle_rad', 'double', 'rad', 'an arc segment: its sweep, positive turns '
+          'left, not 0', low=-100.0, high=100.0, read_only=True),
+    Param('speed_mps', 'double', 'm/s', 'cruise speed along the path', low=0.0, low_open=True,
+          high=MAX_SPEED_MPS, read_only=True),
+    Param('accel_mps2', 'double', 'm/s^2', 'the speed ramps at this rate', default=0.5, low=0.0,
+          low_open=True, high=10.0, read_only=True),
+    Param('v_mps[k][0]', 'double', 's', 'a time of the v profile (from 0, increasing)', low=0.0,
+          high=MAX_DURATION_S, read_only=True),
+    Param('v_mps[k][1]', 'double', 'm/s', 'v at that time (piecewise linear)',
+          low=-MAX_SPEED_MPS, high=MAX_SPEED_MPS, read_only=True),
+    Param('w_radps[k][0]', 'double', 's', 'a time of the w profile (from 0, increasing)', low=0.0,
+          high=MAX_DURATION_S, read_only=True),
+    Param('w_radps[k][1]', 'double', 'rad/s', 'w at that time (piecewise linear)',
+          low=-MAX_RATE_RADPS, high=MAX_RATE_RADPS, read_only=True),
+    Param('initial_pose.x_m', 'double', 'm', 'start pose in the odom frame', default=0.0,
+          low=-1e6, high=1e6, read_only=True),
+    Param('initial_pose.y_m', 'double', 'm', 'start pose in the odom frame', default=0.0,
+          low=-1e6, high=1e6, read_only=True),
+    Param('initial_pose.theta_rad', 'double', 'rad', 'start heading', default=0.0, low=-10.0,
+          high=10.0, read_only=True),
+    Param('duration_s', 'double', 's', "how long to run (default: the reference's end + 3 s)",
+          low=0.0, low_open=True, high=MAX_DURATION_S, read_only=True),
+    Param('plant.{key}', 'string', '', 'a robot.yaml key for the plant alone (its range is the '
+          "robot table's): a model mismatch on purpose", read_only=True),
+])
+SCENARIO_KEYS = {p.name.split('.')[0].split('[')[0] for p in SCENARIO_SCHEMA}
+
+
+def _check(name, value, source, key=None):
+    return SCENARIO_SCHEMA.by_name[name].check(value, source, key or name)
 
 
 @dataclass
@@ -62,16 +102,13 @@ def _profile(sec, key):
     if not isinstance(raw, list) or not 2 <= len(raw) <= MAX_PROFILE_POINTS:
         raise ConfigError(sec.source, sec.key(key), 'must be a list of 2 to '
                           f'{MAX_PROFILE_POINTS} [t_s, value] points')
-    limit = MAX_SPEED_MPS if key == 'v_mps' else MAX_RATE_RADPS
     points = []
     for k, item in enumerate(raw):
         ikey = f'{sec.key(key)}[{k}]'
         if not isinstance(item, list) or len(item) != 2:
             raise ConfigError(sec.source, ikey, f'must be [t_s, value], got {item!r}')
-        t, value = (finite_number(sec.source, ikey, v) for v in item)
-        if not 0.0 <= t <= MAX_DURATION_S or abs(value) > limit:
-            raise ConfigError(sec.source, ikey, f'[{t}, {value}] out of range: t_s in '
-                              f'[0, {MAX_DURATION_S:g}], |value| <= {limit:g}')
+        t = _check(f'{key}[k][0]', item[0], sec.source, ikey)
+        value = _check(f'{key}[k][1]', item[1], sec.source, ikey)
         if points and t <= points[-1][0]:
             raise ConfigError(sec.source, ikey, f'times must increase strictly ({t} after {points[-1][0]})')
         points.append((t, value))
@@ -93,12 +130,14 @@ def _segments(sec):
         body_sec = Section(body or {}, sec.source, f'{key}.{kind}.')
         if kind == 'line':
             body_sec.check_known({'length_m'})
-            segments.append(line(body_sec.number('length_m', low=0.0, low_open=True,
-                                                 high=MAX_LENGTH_M)))
+            segments.append(line(_check('path[k].line.length_m', body_sec.raw('length_m'),
+                                        sec.source, f'{key}.line.length_m')))
         elif kind == 'arc':
             body_sec.check_known({'radius_m', 'angle_rad'})
-            radius = body_sec.number('radius_m', low=0.0, low_open=True, high=MAX_LENGTH_M)
-            angle = body_sec.number('angle_rad', low=-100.0, high=100.0)
+            radius = _check('path[k].arc.radius_m', body_sec.raw('radius_m'), sec.source,
+                            f'{key}.arc.radius_m')
+            angle = _check('path[k].arc.angle_rad', body_sec.raw('angle_rad'), sec.source,
+                           f'{key}.arc.angle_rad')
             if angle == 0.0:
                 raise ConfigError(sec.source, f'{key}.arc.angle_rad', 'must not be 0')
             segments.append(arc(radius, angle))
@@ -110,8 +149,8 @@ def _segments(sec):
 def scenario_from_dict(data, source):
     sec = Section(data, source)
     sec.check_known(SCENARIO_KEYS)
-    name = str(sec.raw('name', Path(source).stem))
-    mode = sec.choice('mode', ('position', 'velocity'), 'position')
+    name = _check('name', sec.raw('name', Path(source).stem), source)
+    mode = _check('mode', sec.raw('mode', 'position'), source)
     if mode == 'position':
         for bad in ('v_mps', 'w_radps'):
             if bad in data:
@@ -119,9 +158,8 @@ def scenario_from_dict(data, source):
         path = SegmentPath(_segments(sec))
         if path.length_m > MAX_LENGTH_M:
             raise ConfigError(source, 'path', f'{path.length_m:.0f} m long: at most {MAX_LENGTH_M:g} m')
-        speed = TrapezoidSpeed(path.length_m,
-                               sec.number('speed_mps', low=0.0, low_open=True, high=MAX_SPEED_MPS),
-                               sec.number('accel_mps2', 0.5, low=0.0, low_open=True, high=10.0))
+        speed = TrapezoidSpeed(path.length_m, _check('speed_mps', sec.raw('speed_mps'), source),
+                               _check('accel_mps2', sec.raw('accel_mps2', 0.5), source))
         reference = PathReference(path, speed)
     else:
         for bad in ('path', 'speed_mps'):
@@ -130,16 +168,17 @@ def scenario_from_dict(data, source):
         reference = VelocityProfileReference(_profile(sec, 'v_mps'), _profile(sec, 'w_radps'))
     pose = sec.optional_section('initial_pose')
     pose.check_known({'x_m', 'y_m', 'theta_rad'})
-    initial = (pose.number('x_m', 0.0, low=-1e6, high=1e6), pose.number('y_m', 0.0, low=-1e6, high=1e6),
-               pose.number('theta_rad', 0.0, low=-10.0, high=10.0))
+    initial = tuple(_check(f'initial_pose.{k}', pose.raw(k, 0.0), source, f'initial_pose.{k}')
+                    for k in ('x_m', 'y_m', 'theta_rad'))
     if reference.end_time_s > MAX_DURATION_S:
         raise ConfigError(source, 'path' if mode == 'position' else 'v_mps',
                           f'the reference lasts {reference.end_time_s:.0f} s: at most {MAX_DURATION_S:g} s')
-    duration = sec.number('duration_s', min(reference.end_time_s + 3.0, MAX_DURATION_S),
-                          low=0.0, low_open=True, high=MAX_DURATION_S)
+    duration = _check('duration_s', sec.raw('duration_s', min(reference.end_time_s + 3.0,
+                                                              MAX_DURATION_S)), source)
     plant = sec.raw('plant', {}) or {}
     if not isinstance(plant, dict):
         raise ConfigError(source, 'plant', 'must be a mapping of robot.yaml keys')
-    return Scenario(name, str(sec.raw('description', '')), reference, duration, initial, plant, source)
+    return Scenario(name, _check('description', sec.raw('description', ''), source), reference,
+                    duration, initial, plant, source)
 
 

@@ -7,6 +7,7 @@ from pathlib import Path
 
 from hfuzzy_nav.core.errors import HfuzzyError
 from hfuzzy_nav.core.presets import BUILTIN_PRESETS, PRESET_SCHEMA, load_preset_dict, preset_path
+from hfuzzy_nav.core.scenarios import SCENARIO_SCHEMA
 from hfuzzy_nav.core.schema import FROM_FILE, flatten
 from hfuzzy_nav.ros import graph
 from sim_plant.robot import ROBOT_SCHEMA, load_robot_dict
@@ -56,6 +57,12 @@ def preset_table():
     return _table(('key', 'unit', 'range', 'set', *presets, 'meaning'), rows)
 
 
+def scenario_table():
+    rows = [(f'`{p.name}`', p.unit, '' if p.default is FROM_FILE else _value(p.default),
+             p.range_text(), p.description) for p in SCENARIO_SCHEMA]
+    return _table(('key', 'unit', 'default', 'range', 'meaning'), rows)
+
+
 def node_table(entry):
     rows = [(f'`{p.name}`', p.kind, p.unit, _value(p.default), p.range_text(),
              'start-up' if p.read_only else 'live', p.description) for p in entry.schema]
@@ -76,7 +83,7 @@ def node_table(entry):
 
 def tables():
     """{block name: markdown} of every generated block."""
-    out = {'robot': robot_table(), 'presets': preset_table()}
+    out = {'robot': robot_table(), 'presets': preset_table(), 'scenarios': scenario_table()}
     for entry in graph.NODES:
         out[f'node {entry.name}'] = f'#### `{entry.name}`: {entry.summary}\n\n' + node_table(entry)
     return out
