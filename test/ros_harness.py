@@ -7,6 +7,8 @@ import sys
 import time
 from pathlib import Path
 
+from hfuzzy_nav.tools.launcher import pid_alive  # noqa: F401 - the tests' one too
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -69,19 +71,6 @@ def wait_cli(probe, proc, timeout=60.0):
             proc.kill()
             proc.wait(10)
     return proc.returncode
-
-
-def pid_alive(pid):
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    # A zombie is gone for our purposes only once reaped; check /proc state.
-    try:
-        state = Path(f'/proc/{pid}/stat').read_text().split()[2]
-    except OSError:
-        return False
-    return state != 'Z'
 
 
 class TestNode:

@@ -23,26 +23,31 @@ def original(tmp_path_factory):
     messages = {(m.topic, m.log_time_ns, bytes(m.data)) for m in BagReader(bag).messages()}
     # Each chunk: its byte range and the messages in it.
     by_chunk, k = [], 0
-    offsets = [off for off, _ in found.chunks]
     for i, (offset, n) in enumerate(found.chunks):
-        end = offsets[i + 1] if i + 1 < len(offsets) else len(data)
+        length = int.from_bytes(data[offset + 1:offset + 9], 'little')
+        end = offset + 9 + length
         by_chunk.append((offset, end, found.messages[k:k + n]))
         k += n
     topics = {cid: ch.topic for cid, ch in found.channels.items()}
     return bag, data, messages, by_chunk, topics
 
 
+FOOTER_HEAD = (-8 - 29, -8 - 20)   # the footer's opcode and length: where a reader finds it
+
+
 def damage(data, rng):
-    """(damaged bytes, touched(start, end) telling whether a byte range was hit, what was done)."""
+    """(damaged bytes, touched(start, end) telling whether a byte range was hit,
+    whether the damage leaves the file without a findable footer, what was done)."""
     if rng.random() < 0.3:
         cut = rng.randrange(len(data))
-        return data[:cut], (lambda start, end: end > cut), f'truncated at {cut}'
+        return data[:cut], (lambda start, end: end > cut), True, f'truncated at {cut}'
     out = bytearray(data)
     flipped = sorted({rng.randrange(len(data)) for _ in range(rng.randint(1, 3))})
     for i in flipped:
         out[i] ^= 1 << rng.randrange(8)
+    footer = range(len(data) + FOOTER_HEAD[0], len(data) + FOOTER_HEAD[1])
     return bytes(out), (lambda start, end: any(start <= i < end for i in flipped)), \
-        f'bits flipped at {flipped}'
+        any(i in footer for i in flipped), f'bits flipped at {flipped}'
 
 
 def test_no_damage_is_read_as_data_and_repair_keeps_every_intact_chunk(original, tmp_path):
@@ -50,7 +55,7 @@ def test_no_damage_is_read_as_data_and_repair_keeps_every_intact_chunk(original,
     rng = random.Random(20261213)
     seen = {'refused': 0, 'damage reported': 0, 'intact chunks kept': 0}
     for trial in range(TRIALS):
-        damaged, touched, what = damage(data, rng)
+        damaged, touched, no_footer, what = damage(data, rng)
         work = tmp_path / f't{trial}'
         shutil.copytree(bag, work)
         mcap = work / 'orig_0.mcap'
@@ -61,7 +66,9 @@ def test_no_damage_is_read_as_data_and_repair_keeps_every_intact_chunk(original,
             assert got <= good, f'{what}: a damaged message was read as good'
             seen['damage reported'] += bool(reader.damaged)
         except BagError:
-            seen['refused'] += 1   # one line for the user: cut short, unreadable
+            # Only a file without its footer (cut, or the footer itself hit) is refused whole.
+            assert no_footer, f'{what}: refused although the footer stands'
+            seen['refused'] += 1
         intact = [msgs for start, end, msgs in by_chunk if not touched(start, end)]
         try:
             repair(work)

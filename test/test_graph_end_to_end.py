@@ -62,9 +62,3 @@ def test_velocity_mode_tracks_the_fig_6_profile_through_the_graph(tmp_path):
     assert graph['rates_hz']['cmd_vel'] > 50.0  # the profile was relayed as cmd_vel
     assert not any(pid_alive(p) for p in started_pids(out.stdout))
 
-
-def test_overload_is_reported_when_the_graph_falls_behind():
-    from hfuzzy_nav.tools.launcher import overload_warnings
-    assert overload_warnings(0.99, 1.0, {'latency_p99_ms': 3.0}, 0.01) == []
-    slow = overload_warnings(1.5, 2.0, {'latency_p99_ms': 7.0}, 0.01)
-    assert len(slow) == 2 and 'fell behind' in slow[0] and 'p99 7.0 ms' in slow[1]

@@ -87,3 +87,12 @@ def test_the_encoder_gate_skips_glitches_and_future_stamps_and_recovers():
         assert gate.check(t, 0.2, 0.2)[0] == 'skip'
     assert gate.check(0.03, 0.2, 0.2)[0] == 'restart'                # the source restarted
     assert gate.check(5.0, 0.3, 0.3)[0] == 'restart'                 # after a gap
+
+
+def test_a_forged_long_interval_cannot_excuse_a_jump():
+    from hfuzzy_nav.core.dead_reckoning import EncoderGate
+    gate = EncoderGate(max_wheel_speed_radps=200.0, max_gap_s=1.0)
+    gate.check(0.0, 0.0, 0.0)
+    # 0.94 s later (inside max_gap_s) and 150 rad on: 160 rad/s over the forged interval
+    assert gate.check(0.94, 150.0, 0.0)[0] == 'skip'
+    assert gate.check(0.01, 0.04, 0.04)[0] == 'use'

@@ -6,6 +6,36 @@ import sys
 from ros_harness import ROOT
 
 RUNS = 4
+RACE = """
+import os, signal, sys, time
+import rclpy
+from hfuzzy_nav.ros import common
+from hfuzzy_nav.ros.path_publisher import PathPublisherNode
+
+def spin(node):
+    if sys.argv[1] == 'signal':
+        os.kill(os.getpid(), signal.SIGTERM)
+        time.sleep(0.2)
+    raise RuntimeError("Unable to convert call argument '0' to Python object")
+
+rclpy.spin = spin
+sys.exit(common.run(PathPublisherNode, ['x']))
+"""
+
+
+def race(kind):
+    return subprocess.run([sys.executable, '-c', RACE, kind], capture_output=True, text=True,
+                          cwd=ROOT, timeout=60)
+
+
+def test_the_race_after_a_stop_signal_is_a_clean_exit():
+    out = race('signal')
+    assert out.returncode == 0 and 'shutdown interrupted rclpy' in out.stderr, out.stderr
+
+
+def test_the_same_error_without_a_stop_signal_is_not_hidden():
+    out = race('none')
+    assert out.returncode != 0 and 'RuntimeError' in out.stderr, out.stderr
 
 
 def test_short_launches_in_a_row_all_end_cleanly(tmp_path):

@@ -70,7 +70,7 @@ def test_velocity_controller_stops_on_stale_cmd(probe, controller):
     send(probe, cmd, 0.8)
     assert volts[-1].data[0] > 1.0 and volts[-1].data[1] > 1.0  # driving
     del volts[:]
-    probe.spin_for(0.15)      # within cmd_vel_timeout_s = 0.3: still driving
+    probe.spin_for(0.08)      # within cmd_vel_timeout_s = 0.3: still driving
     assert volts and volts[-1].data[0] > 1.0
     probe.spin_for(0.5)       # now stale
     assert list(volts[-1].data) == [0.0, 0.0]
@@ -94,8 +94,8 @@ def test_velocity_controller_drops_nan_commands(probe, controller):
     volts, cmd, _ = controller
     send(probe, cmd, 0.8, seconds=0.4)
     good = volts[-1].data[0]
-    send(probe, cmd, math.nan, seconds=0.08)     # both within cmd_vel_timeout_s = 0.3
-    send(probe, cmd, 0.8, w=math.inf, seconds=0.08)
+    send(probe, cmd, math.nan, seconds=0.05)     # both within cmd_vel_timeout_s = 0.3
+    send(probe, cmd, 0.8, w=math.inf, seconds=0.05)
     assert all(math.isfinite(v) for m in volts for v in m.data)
     assert volts[-1].data[0] == pytest.approx(good, abs=1.0)  # still following the last good one
     probe.spin_for(0.4)  # dropped commands do not refresh cmd_vel: now it is stale

@@ -33,7 +33,10 @@ BoundedLoader.add_implicit_resolver(
 
 def parse_yaml(text):
     """yaml.safe_load with BoundedLoader: the one way this package reads YAML."""
-    return yaml.load(text, Loader=BoundedLoader)  # noqa: S506 - a SafeLoader subclass
+    try:
+        return yaml.load(text, Loader=BoundedLoader)  # noqa: S506 - a SafeLoader subclass
+    except RecursionError:
+        raise yaml.YAMLError('nested too deeply') from None
 
 
 def config_dir():

@@ -50,13 +50,16 @@ class WheelRates:
 
 class EncoderGate:
     """What to do with each encoder reading, so that one glitch cannot corrupt
-    odometry for good: `use` it, `skip` it (not finite, stamped in the future,
-    not after the previous one, or implying a wheel speed above the bound), or
-    `restart` from it (the first reading, one after a gap longer than
-    `max_gap_s`, or the `restart_after`-th skipped reading in a row: the
-    source was reset). Readings are judged against the last one used."""
+    odometry for good: `use` it, `skip` it (not finite, stamped more than
+    `max_gap_s` ahead of the clock, not after the previous one, or moving a
+    wheel faster than the bound), or `restart` from it (the first
+    reading, one after a gap longer than `max_gap_s`, or the
+    `restart_after`-th skipped reading in a row: the source was reset).
+    Readings are judged against the last one used; a step is judged over at
+    most STEP_WINDOW_S, so a forged long interval cannot excuse a jump."""
 
     USE, SKIP, RESTART = 'use', 'skip', 'restart'
+    STEP_WINDOW_S = 0.1
 
     def __init__(self, max_wheel_speed_radps, max_gap_s, restart_after=5):
         self.max_speed = max_wheel_speed_radps
@@ -83,7 +86,7 @@ class EncoderGate:
         """(verdict, reason, whether a run of such skips may restart from one)."""
         if not (math.isfinite(left) and math.isfinite(right) and math.isfinite(t)):
             return self.SKIP, 'NaN or infinite value', False
-        if now is not None and t > now + self.max_gap_s:
+        if now is not None and t > now + self.max_gap_s:   # sim time may lag: not tighter
             return self.SKIP, f'stamped {t - now:.3g} s in the future', False
         if self.last is None:
             return self.RESTART, '', True
@@ -92,7 +95,7 @@ class EncoderGate:
             return self.SKIP, 'stamp not after the previous reading', True
         if dt > self.max_gap_s:
             return self.RESTART, f'{dt:.3g} s since the previous reading', True
-        speed = max(abs(left - self.last[1]), abs(right - self.last[2])) / dt
+        speed = max(abs(left - self.last[1]), abs(right - self.last[2])) / min(dt, self.STEP_WINDOW_S)
         if speed > self.max_speed:
             return self.SKIP, f'implies a wheel speed of {speed:.3g} rad/s', True
         return self.USE, '', True

@@ -86,7 +86,7 @@ class HfuzzyNode(GuardedNode):
         self.get_logger().warning(f'dropped {what}: {why}', throttle_duration_sec=1.0)
 
     def diagnostic_values(self):
-        """(level, message, {key: value}) this node adds; level 0 OK, 1 WARN, 2 ERROR."""
+        """(level, message, {key: value}) this node adds; level a DiagnosticStatus constant."""
         return DiagnosticStatus.OK, 'running', {}
 
     def publish_diagnostics(self):
@@ -127,19 +127,19 @@ def within(limit, *values):
     return all(-limit <= v <= limit for v in values)   # NaN fails both comparisons
 
 
-def _note_stop_signals():
-    """A list that gets each SIGINT or SIGTERM received; the handlers in place
-    (rclpy's) still run."""
+def _catch_stop_signals():
+    """A list that gets each SIGINT, SIGTERM or SIGHUP received. Installed before
+    rclpy.init, so rclpy's own handlers (which shut the context down) chain to
+    these: SIGINT and SIGHUP raise KeyboardInterrupt, SIGTERM is only noted."""
     seen = []
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        previous = signal.getsignal(sig)
-        if not callable(previous):
-            continue
 
-        def note(signum, frame, previous=previous):
-            seen.append(signum)
-            previous(signum, frame)
-        signal.signal(sig, note)
+    def interrupt(signum, _frame):
+        seen.append(signum)
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, interrupt)
+    signal.signal(signal.SIGHUP, interrupt)   # a closed terminal: stop cleanly, bags finished
+    signal.signal(signal.SIGTERM, lambda signum, _frame: seen.append(signum))
     return seen
 
 
@@ -163,6 +163,7 @@ def run(node_class, args=None):
     except ConfigError as exc:
         print(f'[{name}] error: {exc}', file=sys.stderr)
         return 2
+    stop_signals = _catch_stop_signals()
     try:
         rclpy.init(args=args)
     except Exception as exc:  # noqa: BLE001 - rcl's parse errors come as several types
@@ -170,7 +171,6 @@ def run(node_class, args=None):
         print(f'[{name}] error: bad --ros-args: {text[0] if text else type(exc).__name__}',
               file=sys.stderr)
         return 2
-    stop_signals = _note_stop_signals()
     node = None
     code = 0
     try:

@@ -11,7 +11,7 @@ import yaml
 from mcap._chunk_builder import ChunkBuilder
 from mcap.writer import Writer as McapWriter
 
-from hfuzzy_nav.core.config import parse_yaml
+from hfuzzy_nav.core.config import MAX_FILE_BYTES, parse_yaml
 from hfuzzy_nav.core.errors import HfuzzyError
 from hfuzzy_nav.tools.bag_scan import scan
 
@@ -103,7 +103,8 @@ def mcap_writer(stream, chunk_size, library):
     """An MCAP writer (profile ros2) whose chunks are self-describing."""
     writer = McapWriter(stream, chunk_size=chunk_size)
     # The library keeps its chunk builder private; a changed name fails loudly here.
-    assert isinstance(writer._Writer__chunk_builder, ChunkBuilder)
+    if not isinstance(getattr(writer, '_Writer__chunk_builder', None), ChunkBuilder):
+        raise RuntimeError('mcap.writer.Writer changed: cannot make chunks self-describing')
     writer._Writer__chunk_builder = _SelfDescribingChunks()
     writer.start(profile='ros2', library=library)
     return writer
@@ -235,6 +236,9 @@ class BagReader:
         self._messages = []   # BagMessage, in log-time order
         for f in files:
             found = _scan_file(f)
+            for offset, note in found.notes:
+                if warn:
+                    warn(f'{f}: at byte {offset}: {note}')
             for offset, reason in found.damaged:
                 self.damaged.append((f, offset, reason))
                 if strict:
@@ -267,14 +271,21 @@ class BagReader:
 
 
 def _relative_file_paths(meta):
+    """The bag's MCAP file names: plain names of regular files in the bag directory."""
     try:
+        if meta.stat().st_size > MAX_FILE_BYTES:
+            raise BagError(f'{meta}: larger than {MAX_FILE_BYTES} bytes: not a rosbag2 metadata file')
         info = parse_yaml(meta.read_bytes().decode('utf-8'))['rosbag2_bagfile_information']
         files = info['relative_file_paths']
         if not isinstance(files, list) or not all(isinstance(f, str) for f in files):
             raise TypeError
-        return files
     except (yaml.YAMLError, KeyError, TypeError, UnicodeDecodeError, OSError):
         raise BagError(f'{meta}: not a rosbag2 metadata file') from None
+    for name in files:
+        path = meta.parent / name
+        if Path(name).name != name or name in ('.', '..') or not path.is_file():
+            raise BagError(f'{meta}: relative_file_paths names {name!r}, not a file of the bag')
+    return files
 
 
 def _scan_file(path):
@@ -292,8 +303,13 @@ def _scan_file(path):
 
 
 def decode(message):
-    """The message as a rosbags object (attribute access like the ROS message)."""
-    return typestore().deserialize_cdr(message.data, message.msgtype)
+    """The message as a rosbags object (attribute access like the ROS message); a
+    BagError for bytes that are intact (their CRC held) but not that message."""
+    try:
+        return typestore().deserialize_cdr(message.data, message.msgtype)
+    except Exception as exc:  # noqa: BLE001 - rosbags raises several types for bad CDR
+        raise BagError(f'{message.topic} at {message.log_time_ns * 1e-9:.3f} s: not a valid '
+                       f'{message.msgtype} ({type(exc).__name__})') from None
 
 
 def repair(bag, warn=lambda line: None):

@@ -25,9 +25,10 @@ _OPCODES = {int(op) for op in Opcode}
 class Scan:
     schemas: dict = field(default_factory=dict)     # id -> Schema
     channels: dict = field(default_factory=dict)    # id -> Channel
-    messages: list = field(default_factory=list)    # Message records of good chunks, file order
+    messages: list = field(default_factory=list)    # Message records, file order
     chunks: list = field(default_factory=list)      # (offset, message count) of good chunks
-    damaged: list = field(default_factory=list)     # (offset, reason)
+    damaged: list = field(default_factory=list)     # (offset, reason): data lost
+    notes: list = field(default_factory=list)       # (offset, what): nothing lost, but unchecked
     has_magic: bool = False
     has_footer: bool = False
 
@@ -40,13 +41,16 @@ class Scan:
 def scan(data):
     """Scan the bytes of an MCAP file."""
     out = Scan(has_magic=data[:len(MAGIC)] == MAGIC)
+    footer = len(data) - len(MAGIC) - _HEAD.size - _FOOTER_LENGTH   # where a footer stands
     end = len(data)
-    if data[-len(MAGIC):] == MAGIC and end >= 2 * len(MAGIC):
-        end -= len(MAGIC)
+    if footer >= len(MAGIC) and _HEAD.unpack_from(data, footer) == (Opcode.FOOTER, _FOOTER_LENGTH):
+        out.has_footer, end = True, footer
+        _summary(data, footer, out)
     pos = len(MAGIC) if out.has_magic else 0
     if not out.has_magic:
         out.damaged.append((0, 'no MCAP magic at the start'))
         pos = _next_chunk(data, 0, end)
+    unchecked = 0
     while pos is not None and pos + _HEAD.size <= end:
         op, length = _HEAD.unpack_from(data, pos)
         body_start, body_end = pos + _HEAD.size, pos + _HEAD.size + length
@@ -55,12 +59,15 @@ def scan(data):
                                 else 'record runs past the end of the file (cut short?)'))
             pos = _next_chunk(data, pos + 1, end)
             continue
+        body = data[body_start:body_end]
         if op == Opcode.CHUNK:
-            records, reason = _chunk_records(data[body_start:body_end])
+            records, reason = _chunk_records(body)
             if records is None:
                 out.damaged.append((pos, reason))
                 pos = _next_chunk(data, pos + 1, end)
                 continue
+            if reason:
+                out.notes.append((pos, reason))
             n = 0
             for record in records:
                 if isinstance(record, Message):
@@ -69,24 +76,42 @@ def scan(data):
                 else:
                     _keep(out, record)
             out.chunks.append((pos, n))
-        elif op == Opcode.FOOTER:
-            out.has_footer = length == _FOOTER_LENGTH
-            if out.has_footer:
-                _summary(data, pos, out)
-            break
+        elif op in (Opcode.SCHEMA, Opcode.CHANNEL, Opcode.MESSAGE):
+            # Outside chunks (files written without chunking): nothing to check them by.
+            try:
+                stream = ReadDataStream(BytesIO(body))
+                if op == Opcode.MESSAGE:
+                    out.messages.append(Message.read(stream, length))
+                    unchecked += 1
+                else:
+                    _keep(out, (Schema if op == Opcode.SCHEMA else Channel).read(stream))
+            except Exception:  # noqa: BLE001 - a damaged record: skip to the next chunk
+                out.damaged.append((pos, 'damaged record outside chunks'))
+                pos = _next_chunk(data, pos + 1, end)
+                continue
+        elif op == Opcode.DATA_END:
+            break   # the summary section follows: read through the footer's CRC, if at all
         pos = body_end
+    if unchecked:
+        out.notes.append((0, f'{unchecked} messages outside chunks: no CRC to check them by'))
     return out
 
 
+MAX_CHUNK_BYTES = 256 * 1024 * 1024   # a chunk header asking for more is damage, not data
+
+
 def _chunk_records(body):
-    """(records, None) of a chunk whose CRC holds, or (None, reason)."""
+    """(records, note or None) of a chunk whose CRC holds (a chunk written without a
+    CRC is taken, with a note), or (None, reason)."""
     if len(body) < _MIN_CHUNK_LENGTH:
         return None, 'chunk too short'
     try:
         chunk = Chunk.read(ReadDataStream(BytesIO(body)))
-        if chunk.uncompressed_crc == 0:
-            return None, 'chunk without a CRC: cannot be trusted'
-        return breakup_chunk(chunk, validate_crc=True), None
+        if chunk.uncompressed_size > MAX_CHUNK_BYTES:
+            return None, f'chunk claims {chunk.uncompressed_size} bytes uncompressed'
+        records = breakup_chunk(chunk, validate_crc=True)
+        return records, ('chunk written without a CRC: not checked'
+                         if chunk.uncompressed_crc == 0 else None)
     except Exception as exc:  # noqa: BLE001 - zstd, lz4, struct and CRC errors alike
         return None, f'damaged chunk ({type(exc).__name__})'
 
@@ -125,7 +150,8 @@ def _summary(data, footer_pos, out):
         return
     covered = data[start:footer_pos + _HEAD.size + 16]   # up to the CRC field
     if zlib.crc32(covered) != footer.summary_crc:
-        out.damaged.append((start, 'summary section fails its CRC: not used'))
+        out.notes.append((start, 'summary section fails its CRC: not used (the data is read '
+                                 'from the chunks)'))
         return
     pos = start
     while pos + _HEAD.size <= footer_pos:

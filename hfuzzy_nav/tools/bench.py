@@ -400,12 +400,16 @@ def compute_command(out_dir, json_path=None, graph=True, graph_duration_s=60.0):
 
 def faults_command(out_dir):
     """`hfuzzy-nav bench faults`: the fault campaign, printed and written as .md and .json."""
+    import os
     from hfuzzy_nav.tools.faults import format_rows, run_campaign
-    from hfuzzy_nav.tools.result_files import write_json
+    from hfuzzy_nav.tools.result_files import write_json, write_text
+    # Hostile messages go out: on a domain of this run's own, and this machine only.
+    os.environ['ROS_DOMAIN_ID'] = str(100 + os.getpid() % 100)
+    os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     rows = run_campaign(progress=lambda m: print(m, file=sys.stderr))
     table = format_rows(rows)
     print(table)
     out = Path(out_dir)
     write_json(out / 'faults.json', rows)
-    (out / 'faults.md').write_text('# hfuzzy-nav bench faults\n\n' + table + '\n')
+    write_text(out / 'faults.md', '# hfuzzy-nav bench faults\n\n' + table + '\n')
     print(f'written: {out / "faults.md"}')

@@ -24,29 +24,25 @@ from nav_msgs.msg import Path as PathMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from hfuzzy_nav.core.errors import HfuzzyError
 from hfuzzy_nav.core.reference import (PathReference, SampledReference, SegmentPath,
                                        TrapezoidSpeed, line)
 from hfuzzy_nav.core.scenarios import load_scenario
 from hfuzzy_nav.ros import graph
 from hfuzzy_nav.ros.common import GuardedNode
+from hfuzzy_nav.ros.graph import PARENT_PID_ENV
 from hfuzzy_nav.ros.conversions import odometry_msg, reference_to_path, s_to_stamp, stamp_to_s
 from hfuzzy_nav.ros.qos import CONTROL_QOS, LATCHED_QOS
-from hfuzzy_nav.tools.launcher import NodeProcess, command_line, stop_processes, write_run_params
+from hfuzzy_nav.tools.launcher import (NodeProcess, command_line, pid_alive, stop_processes,
+                                       write_run_params)
 from sim_plant.robot import load_robot
 
 MARK = 'fault_injection'
 MOVING_MPS = 0.2          # the robot counts as under way above this speed
+ODOM_TRUTH_M = 0.5        # odometry further than this from the ground truth is wrong
 OBSERVE_S = 3.0           # how long a node fault is watched
 ZERO_HOLD_S = 0.2         # 0 V must hold this long to count as stopped
 LIMITS = {p.name: p.default for p in graph.COMMAND_LIMITS}
-
-
-def pid_alive(pid):
-    try:
-        state = Path(f'/proc/{pid}/stat').read_text().split()[2]
-    except OSError:
-        return False
-    return state != 'Z'
 
 
 class Watch(GuardedNode):
@@ -111,10 +107,15 @@ class Watch(GuardedNode):
                    and -LIMITS['max_rate_radps'] <= msg.angular.z <= LIMITS['max_rate_radps'])
 
     def on_odom(self, msg):
+        """Odometry must stay finite and near the ground truth (a glitch let through
+        would put it metres or kilometres off)."""
         if msg.child_frame_id == MARK:
             return
         p = msg.pose.pose.position
-        self.count('odom', all(-1e6 <= v <= 1e6 for v in (p.x, p.y, msg.twist.twist.linear.x)))
+        with self.lock:
+            truth = self.truth[-1] if self.truth else None
+        near = truth is None or math.hypot(p.x - truth[1], p.y - truth[2]) <= ODOM_TRUTH_M
+        self.count('odom', near and math.isfinite(msg.twist.twist.linear.x))
 
     def on_joints(self, msg):
         if MARK not in msg.name:
@@ -130,8 +131,8 @@ class Watch(GuardedNode):
         cmd.linear.x, cmd.linear.y = (1e308, float('nan'))[k % 2], 1.0
         self.pubs['cmd_vel'].publish(cmd)
         js = JointState(name=[*real.name, MARK])
-        js.header.stamp = real.header.stamp
         t = stamp_to_s(real.header.stamp)
+        js.header.stamp = s_to_stamp(t + 0.005)   # between two real readings: judged on its step
         if k % 2:   # an encoder glitch: a 1e6 rad jump on one wheel
             js.position = [real.position[0] + 1e6, real.position[1], 0.0]
             js.velocity = [1e8, real.velocity[1] if len(real.velocity) > 1 else 0.0, 0.0]
@@ -205,7 +206,7 @@ def wait_for(condition, timeout_s, what):
     deadline = time.monotonic() + timeout_s
     while not condition():
         if time.monotonic() > deadline:
-            raise RuntimeError(f'timed out after {timeout_s:.0f} s waiting for {what}')
+            raise HfuzzyError(f'timed out after {timeout_s:.0f} s waiting for {what}')
         time.sleep(0.02)
 
 
@@ -222,7 +223,8 @@ def node_fault(victim, log_dir):
         for n in launched:
             if n.phase != 'recorder':
                 procs[n.name] = NodeProcess(n.name, command_line(n, run_params),
-                                            log_dir / f'{n.name}.log', dict(os.environ))
+                                            log_dir / f'{n.name}.log',
+                                            dict(os.environ, **{PARENT_PID_ENV: str(os.getpid())}))
         watch = observer.watch
         wait_for(lambda: watch.speed() > MOVING_MPS, 60.0, 'the robot to move')
         time.sleep(0.5)
@@ -233,7 +235,8 @@ def node_fault(victim, log_dir):
         series = 'commanded' if victim == 'diff_drive_sim' else 'applied'
         to_zero = watch.zero_since(t0, series)
         return {'fault': f'{victim} killed (SIGKILL)', 'time_to_0V_s': to_zero,
-                'distance_after_m': watch.distance_since(t0),
+                # with the plant dead there is no robot to move
+                'distance_after_m': None if victim == 'diff_drive_sim' else watch.distance_since(t0),
                 'reaction': REACTIONS[victim]}
     finally:
         stop_processes(list(procs.values()))

@@ -15,14 +15,15 @@ from hfuzzy_nav.ros.common import GuardedNode
 from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.qos import CONTROL_QOS, LATCHED_QOS
 
-PATH_FRAME = node('fuzzy_steering').schema.by_name['frame_id'].default
+DEFAULT_PATH_FRAME = node('fuzzy_steering').schema.by_name['frame_id'].default
 COUNTED = {'joint_states': JointState, 'wheel_voltages': Float64MultiArray, 'cmd_vel': Twist,
            'odom': Odometry}
 
 
 class RunMonitor(GuardedNode):
-    def __init__(self, context):
+    def __init__(self, context, path_frame=DEFAULT_PATH_FRAME):
         super().__init__('launch_monitor', context=context)
+        self.path_frame = path_frame
         self.lock = threading.Lock()
         self.samples = []          # (t, x, y, theta, v, w) of ground truth
         self.reference = None
@@ -47,8 +48,12 @@ class RunMonitor(GuardedNode):
 
     def on_path(self, msg):
         """The path the steering follows: the newest valid one in its frame."""
-        if msg.poses and msg.header.frame_id == PATH_FRAME:
-            self.reference, self.start_s = path_to_reference(msg)   # invalid: raises, logged
+        if not msg.poses or msg.header.frame_id != self.path_frame:
+            return
+        try:
+            self.reference, self.start_s = path_to_reference(msg)
+        except ValueError as exc:
+            self.get_logger().warning(f'reference path ignored: {exc}', throttle_duration_sec=1.0)
 
     def sim_now_s(self):
         return self.get_clock().now().nanoseconds * 1e-9

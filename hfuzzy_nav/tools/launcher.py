@@ -68,6 +68,15 @@ class NodeProcess:
         return '\n'.join(text[-lines:])
 
 
+def pid_alive(pid):
+    """Whether process `pid` runs (a zombie, not yet reaped, counts as gone)."""
+    try:
+        state = Path(f'/proc/{pid}/stat').read_text().split()[2]
+    except OSError:
+        return False
+    return state != 'Z'
+
+
 def stop_processes(procs, timeout_s=STOP_TIMEOUT_S):
     """SIGINT every process, then SIGTERM, then SIGKILL; returns {name: exit code}."""
     for p in procs:
@@ -114,7 +123,13 @@ class Launch:
         self.params_file = Path(params_file) if params_file else graph.default_params_file()
         if not self.params_file.is_file():
             raise HfuzzyError(f'{self.params_file}: params file not found')
-        graph.check_params_file(load_yaml(self.params_file), self.params_file)
+        params = load_yaml(self.params_file)
+        graph.check_params_file(params, self.params_file)
+        # The frame fuzzy_steering follows paths in, as the params file sets it.
+        self.path_frame = next((body['ros__parameters'].get('frame_id') for section, body
+                                in params.items() if str(section).endswith('fuzzy_steering')
+                                and 'frame_id' in body['ros__parameters']),
+                               graph.node('fuzzy_steering').schema.by_name['frame_id'].default)
         self.log_dir = Path(log_dir or tempfile.mkdtemp(prefix='hfuzzy_launch_'))
         self.log_dir.mkdir(parents=True, exist_ok=True)
         self.progress = progress
@@ -158,7 +173,7 @@ class Launch:
         rclpy.init(context=context, args=['--ros-args', '-p', 'use_sim_time:=true']
                    + (['-r', f'__ns:={self.namespace}', '-r', f'/clock:={self.namespace}/clock']
                       if self.namespace else []))
-        monitor = RunMonitor(context)
+        monitor = RunMonitor(context, self.path_frame)
         handlers = {sig: signal.signal(sig, _interrupted) for sig in (signal.SIGTERM, signal.SIGHUP)}
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(monitor)
@@ -236,9 +251,9 @@ class Launch:
                'warnings': overload_warnings(metrics['sim_duration_s'] / wall, self.rate, stats,
                                              self.preset.sample_time_s)}
         if self.record_dir:
-            from hfuzzy_nav.tools.bag import BagReader
+            from hfuzzy_nav.tools.bag import BagReader, warn_stderr
             out['bag'] = str(self.record_dir)
-            out['bag_counts'] = BagReader(self.record_dir).counts()
+            out['bag_counts'] = BagReader(self.record_dir, warn=warn_stderr).counts()
         return out
 
 

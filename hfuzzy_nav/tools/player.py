@@ -32,8 +32,6 @@ class Player(Node):
     def __init__(self, bag, context, rate=1.0, topics=None, remaps=None, publish_clock=False,
                  strict=False):
         super().__init__('bag_player', context=context)
-        if not 0.01 <= rate <= 100.0:
-            raise HfuzzyError(f'--rate: must be in [0.01, 100], got {rate}')
         self.reader = BagReader(bag, strict=strict, warn=warn_stderr)
         self.rate = rate
         known = self.reader.topics
@@ -93,6 +91,8 @@ def play(bag, rate=1.0, topics=None, remaps=None, loop=False, publish_clock=Fals
          strict=False):
     """`hfuzzy-nav play`: publish the bag once (or until Ctrl-C with `loop`)."""
     remaps = parse_remaps(remaps)
+    if not 0.01 <= rate <= 100.0:
+        raise HfuzzyError(f'--rate: must be in [0.01, 100], got {rate}')
     if not 0.0 <= delay_s <= 60.0:
         raise HfuzzyError(f'--delay: must be in [0, 60] s, got {delay_s}')
     context = rclpy.Context()

@@ -26,6 +26,14 @@ def write_json(path, data):
         raise HfuzzyError(f'{path}: cannot write: {exc.strerror}') from None
 
 
+def write_text(path, text):
+    try:
+        Path(path).parent.mkdir(parents=True, exist_ok=True)
+        Path(path).write_text(text)
+    except OSError as exc:
+        raise HfuzzyError(f'{path}: cannot write: {exc.strerror}') from None
+
+
 def write_csv(path, columns, rows):
     try:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
