@@ -85,3 +85,23 @@ def test_no_damage_is_read_as_data_and_repair_keeps_every_intact_chunk(original,
         assert mcap.is_file()
     # The campaign exercised all three outcomes.
     assert all(seen.values()), seen
+
+
+def test_a_damaged_record_length_does_not_skip_the_chunks_after_it(original, tmp_path):
+    """A record's length is not under any CRC: a flip there must not make the
+    reader step over good chunks (each chunk's length field, and each gap's)."""
+    bag, data, good, by_chunk, topics = original
+    for n, (start, end, _) in enumerate(by_chunk[:-1]):
+        # A chunk's own length made 32 KiB or 64 KiB longer (still inside the
+        # file: the walk would land on good chunks' bytes), and the next record's.
+        for where, bit in ((start + 2, 0x80), (start + 3, 0x01), (end + 3, 0x01)):
+            damaged = bytearray(data)
+            damaged[where] ^= bit
+            work = tmp_path / f'c{n}_{where}'
+            shutil.copytree(bag, work)
+            (work / 'orig_0.mcap').write_bytes(bytes(damaged))
+            got = {(m.topic, m.log_time_ns) for m in BagReader(work).messages()}
+            for s, e, msgs in by_chunk:
+                if not s <= where < e:
+                    assert all((topics[m.channel_id], m.log_time) in got for m in msgs), \
+                        f'a flip at byte {where} lost the chunk at {s}'

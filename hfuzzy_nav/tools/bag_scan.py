@@ -50,21 +50,38 @@ def scan(data):
     if not out.has_magic:
         out.damaged.append((0, 'no MCAP magic at the start'))
         pos = _next_chunk(data, 0, end)
+    # Only chunks carry a CRC: the walk trusts a record's length only up to the
+    # next chunk that checks out. `last` is the end of the last good chunk; a
+    # damaged length field that skipped chunks is caught by looking for chunks
+    # between `last` and wherever the walk lands.
+    last = pos or 0
     unchecked = 0
-    while pos is not None and pos + _HEAD.size <= end:
+    while True:
+        if pos is None or pos + _HEAD.size > end:
+            pos = _next_chunk(data, last, end)     # chunks the walk stepped over at the end
+            if pos is None:
+                break
+            out.damaged.append((last, 'misframed records: resumed at the next good chunk'))
+            continue
         op, length = _HEAD.unpack_from(data, pos)
         body_start, body_end = pos + _HEAD.size, pos + _HEAD.size + length
         if op not in _OPCODES or body_end > end:
             out.damaged.append((pos, 'unreadable record header' if body_end <= end
                                 else 'record runs past the end of the file (cut short?)'))
-            pos = _next_chunk(data, pos + 1, end)
+            pos = _next_chunk(data, last, end)
             continue
         body = data[body_start:body_end]
         if op == Opcode.CHUNK:
             records, reason = _chunk_records(body)
             if records is None:
                 out.damaged.append((pos, reason))
-                pos = _next_chunk(data, pos + 1, end)
+                # From `last`: a misframed walk may have stepped over good chunks to get here.
+                pos = _next_chunk(data, last, end)
+                continue
+            missed = _next_chunk(data, last, pos) if pos > last else None
+            if missed is not None:
+                out.damaged.append((last, 'misframed records: resumed at the next good chunk'))
+                pos = missed
                 continue
             if reason:
                 out.notes.append((pos, reason))
@@ -76,6 +93,7 @@ def scan(data):
                 else:
                     _keep(out, record)
             out.chunks.append((pos, n))
+            last = body_end
         elif op in (Opcode.SCHEMA, Opcode.CHANNEL, Opcode.MESSAGE):
             # Outside chunks (files written without chunking): nothing to check them by.
             try:
@@ -87,10 +105,12 @@ def scan(data):
                     _keep(out, (Schema if op == Opcode.SCHEMA else Channel).read(stream))
             except Exception:  # noqa: BLE001 - a damaged record: skip to the next chunk
                 out.damaged.append((pos, 'damaged record outside chunks'))
-                pos = _next_chunk(data, pos + 1, end)
+                pos = _next_chunk(data, last, end)
                 continue
         elif op == Opcode.DATA_END:
-            break   # the summary section follows: read through the footer's CRC, if at all
+            pos = None      # the summary section follows: read through the footer's CRC, if at all
+            end = body_start
+            continue
         pos = body_end
     if unchecked:
         out.notes.append((0, f'{unchecked} messages outside chunks: no CRC to check them by'))
@@ -102,11 +122,15 @@ MAX_CHUNK_BYTES = 256 * 1024 * 1024   # a chunk header asking for more is damage
 
 def _chunk_records(body):
     """(records, note or None) of a chunk whose CRC holds (a chunk written without a
-    CRC is taken, with a note), or (None, reason)."""
+    CRC is taken, with a note), or (None, reason). The chunk must fill the record
+    exactly: its outer length is not under the CRC, so a chunk that parses in a
+    longer record means that length was damaged (and would skip what follows)."""
     if len(body) < _MIN_CHUNK_LENGTH:
         return None, 'chunk too short'
     try:
         chunk = Chunk.read(ReadDataStream(BytesIO(body)))
+        if _MIN_CHUNK_LENGTH + len(chunk.compression.encode()) + len(chunk.data) != len(body):
+            return None, 'chunk does not fill its record (record length damaged)'
         if chunk.uncompressed_size > MAX_CHUNK_BYTES:
             return None, f'chunk claims {chunk.uncompressed_size} bytes uncompressed'
         records = breakup_chunk(chunk, validate_crc=True)
