@@ -16,11 +16,20 @@
     child_frame_id: base_link
     left_joint: left_wheel_joint
     right_joint: right_wheel_joint
-    correction_gain: 1.0              # 1: a pose_correction replaces the estimate
+    publish_tf: true                  # odom -> base_link on /tf, as diff_drive_controller does
+    map_frame_id: map                 # pose_correction fixes move map -> odom; odom never jumps
+    correction_gain: 1.0              # 1: the map pose moves to the fix
 
 /**/fuzzy_steering:
   ros__parameters:
     done_after_s: 2.0                 # a path is done this long after its last pose stamp
+    # The paper's steering sends its commands unlimited; the simulated runs
+    # reproduce it. On a real base, set these to what it can do (the schema's
+    # defaults are a cautious indoor robot's).
+    max_speed_mps: 3.0
+    max_rate_radps: 6.0
+    max_accel_mps2: 1000.0
+    max_angular_accel_radps2: 10000.0
 
 /**/velocity_controller:
   ros__parameters:

@@ -25,7 +25,8 @@ class NodeProc:
     """A node under test in its own process; `stop()` ends it by its PID."""
 
     def __init__(self, module, *ros_args, log_dir=None, params_files=()):
-        cmd = [sys.executable, '-m', module, '--ros-args']
+        # a module to run with -m, or a script file (a test's stand-in node)
+        cmd = [sys.executable, *([module] if module.endswith('.py') else ['-m', module]), '--ros-args']
         for f in params_files:
             cmd += ['--params-file', str(f)]
         cmd += list(ros_args)

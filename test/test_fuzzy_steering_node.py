@@ -47,9 +47,15 @@ class OdomStream:
         self.thread.join()
 
 
+# The paper's steering, unlimited (the simulated graph's params file does the
+# same); test_fuzzy_steering_limits.py covers the limits.
+UNLIMITED = ('-p', 'max_speed_mps:=3.0', '-p', 'max_rate_radps:=6.0', '-p', 'max_accel_mps2:=1000.0',
+             '-p', 'max_angular_accel_radps2:=10000.0')
+
+
 @pytest.fixture
 def steering(probe, procs):
-    procs.append(NodeProc(MODULE, '-p', 'controller_preset:=enhanced'))
+    procs.append(NodeProc(MODULE, '-p', 'controller_preset:=enhanced', *UNLIMITED))
     cmds = probe.subscribe(Twist, 'cmd_vel')
     odom = OdomStream(probe)
     path = probe.publisher(Path, 'reference_path', LATCHED_QOS)

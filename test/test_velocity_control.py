@@ -75,3 +75,23 @@ def test_the_integral_is_a_bounded_state():
     for _ in range(100000):   # 1000 s of a stalled wheel
         vc.step(1.0, 0.0, 0.0, 0.0)
     assert abs(vc.linear.integral_V) <= 24.0
+
+
+def test_a_measured_interval_rescales_the_error_change_and_the_integral():
+    from hfuzzy_nav.core.velocity_control import VelocityLoop
+
+    class Echo:   # the fuzzy system's input, so the rescaling is visible
+        def evaluate(self, theta, r):
+            return (r * math.sin(theta),)
+
+    def loop():
+        return VelocityLoop(Echo(), 0.0, 1.0, 1.0, 1.0, integral_gain=1.0, sample_time_s=0.01)
+
+    nominal, slow = loop(), loop()
+    nominal.step(1.0, 0.0)
+    slow.step(1.0, 0.0, 0.02)
+    a = nominal.step(1.0, 0.5)            # De = -0.5 per 10 ms
+    b = slow.step(1.0, 0.5, 0.02)         # the same change over 20 ms: half the rate
+    assert a == pytest.approx(-0.5 + 0.01 * 1.0 + 0.01 * 0.5)
+    assert b == pytest.approx(-0.25 + 0.02 * 1.0 + 0.02 * 0.5)
+    assert loop().step(1.0, 0.0, None) == loop().step(1.0, 0.0, 0.01)

@@ -116,7 +116,8 @@ class PIWheelController:
     def restore(self, memory):
         self.integral_V = list(memory)
 
-    def step(self, v_d, w_d, v, w):
+    def step(self, v_d, w_d, v, w, dt_s=None):
+        dt = self.ts if dt_s is None else dt_s
         r, b = self.r, self.b
         wanted = ((v_d - b * w_d) / r, (v_d + b * w_d) / r)
         measured = ((v - b * w) / r, (v + b * w) / r)
@@ -125,7 +126,7 @@ class PIWheelController:
         self.saturated = False
         for k in range(2):
             e = wanted[k] - measured[k]
-            integral = self.integral_V[k] + self.ki * e * self.ts
+            integral = self.integral_V[k] + self.ki * e * dt
             u = self.kff * wanted[k] + self.kp * e + integral
             clipped = -s if u < -s else s if u > s else u
             if clipped != u:

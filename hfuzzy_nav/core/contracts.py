@@ -25,8 +25,9 @@ class WheelVoltageController(Protocol):
 
     saturated: bool
 
-    def step(self, v_d, w_d, v, w):
-        """(left_V, right_V) for one sample."""
+    def step(self, v_d, w_d, v, w, dt_s=None):
+        """(left_V, right_V) for one sample; dt_s the measured interval since
+        the last one (None: the nominal sample time)."""
 
     def reset(self):
         """Forget error history and integrals (after a stop)."""

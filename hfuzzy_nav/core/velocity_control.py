@@ -33,16 +33,21 @@ class VelocityLoop:
     def restore(self, memory):
         self.prev_error, self.integral_V = memory
 
-    def step(self, desired, measured):
-        """Drive signal in volts (before mixing and saturation)."""
+    def step(self, desired, measured, dt_s=None):
+        """Drive signal in volts (before mixing and saturation). dt_s, the
+        measured interval since the last step (sample_time_s when None),
+        rescales De to a change per sample_time_s and weights the integral."""
         e = desired - measured
         de = 0.0 if self.prev_error is None else e - self.prev_error
+        dt = self.ts if dt_s is None else dt_s
+        if dt != self.ts and dt > 0.0:
+            de *= self.ts / dt
         self.prev_error = e
         en, den = e * self.inv_e, de * self.inv_de
         f = self.system.evaluate(math.atan2(den, en), math.hypot(en, den))[0]
         if self.ki:
             lim = self.integral_limit_V
-            i = self.integral_V + self.ki * e * self.ts
+            i = self.integral_V + self.ki * e * dt
             self.integral_V = -lim if i < -lim else lim if i > lim else i
         return self.k * desired + self.c * f + self.integral_V
 
@@ -81,9 +86,9 @@ class VelocityController:
         self.linear.restore(memory[0])
         self.angular.restore(memory[1])
 
-    def step(self, v_d, w_d, v, w):
-        u_v = self.linear.step(v_d, v)
-        u_w = self.angular.step(w_d, w)
+    def step(self, v_d, w_d, v, w, dt_s=None):
+        u_v = self.linear.step(v_d, v, dt_s)
+        u_w = self.angular.step(w_d, w, dt_s)
         left, right = u_v - u_w, u_v + u_w
         if not (math.isfinite(left) and math.isfinite(right)):
             # Inputs are bounded upstream; should the state still overflow, start again at 0 V.

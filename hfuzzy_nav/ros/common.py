@@ -11,7 +11,7 @@ import rclpy
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from rclpy.clock import Clock, ClockType
 from rclpy.executors import ExternalShutdownException
-from rclpy.node import Node
+from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
 from hfuzzy_nav.core.config import load_yaml
 from hfuzzy_nav.core.errors import ConfigError
@@ -37,12 +37,15 @@ def guarded(node, callback, what):
     return call
 
 
-class GuardedNode(Node):
-    """A node whose subscription and timer callbacks are guarded()."""
+class GuardedNode(LifecycleNode):
+    """A node whose subscription and timer callbacks are guarded(). A lifecycle
+    node underneath: only classes with `managed_capable` offer its services."""
+
+    managed_capable = False
 
     def __init__(self, name, **kwargs):
         self.callback_errors = 0      # before Node.__init__, which subscribes /clock
-        super().__init__(name, **kwargs)
+        super().__init__(name, enable_communication_interface=self.managed_capable, **kwargs)
 
     def create_subscription(self, msg_type, topic, callback, qos_profile, **kwargs):
         return super().create_subscription(msg_type, topic, guarded(self, callback, topic),
@@ -56,12 +59,19 @@ class HfuzzyNode(GuardedNode):
     """A node of this package, described by `entry` (a ros.graph.NodeEntry):
     its name, and its own parameters, declared here into `self.p`. Inputs it
     drops are counted by reason and reported on /diagnostics with what
-    `diagnostic_values()` adds."""
+    `diagnostic_values()` adds.
+
+    Lifecycle: everything is created in __init__; `active` gates what a node
+    commands. A node with `managed_capable` and parameter `managed` true waits
+    for configure and activate (Nav2's lifecycle manager); otherwise, and for
+    every other node, it activates itself once built (activate_unless_managed).
+    Deactivating calls `on_inactive()`, which sends the stop commands."""
 
     entry = None
 
     def __init__(self):
         super().__init__(self.entry.name)
+        self.active = False
         self.p = declare(self, self.entry.schema)
         self.dropped = {}           # what -> count
         self._reported = {}
@@ -107,7 +117,31 @@ class HfuzzyNode(GuardedNode):
         msg.header.stamp = self.get_clock().now().to_msg()
         self.diagnostics_pub.publish(msg)
 
-    def on_shutdown(self):
+    def activate_unless_managed(self):
+        if not self.p.get('managed', False):
+            self.trigger_configure()
+            self.trigger_activate()
+        else:
+            self.get_logger().info('managed: waiting for configure and activate')
+
+    def on_activate(self, state):
+        self.active = True
+        self.get_logger().info('active')
+        return super().on_activate(state)
+
+    def on_deactivate(self, state):
+        self.active = False
+        self.on_inactive()
+        self.get_logger().info('inactive: stop commands sent')
+        return super().on_deactivate(state)
+
+    def on_cleanup(self, state):
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_inactive(self):
+        """Deactivated: send what stops the robot (zero commands)."""
+
+    def finalise(self):
         """Called once after spinning stops (finalise files, print summaries)."""
 
 
@@ -176,6 +210,7 @@ def run(node_class, args=None):
     try:
         node = node_class()
         refuse_unknown_overrides(node)
+        node.activate_unless_managed()
         rclpy.spin(node)
     except StartupError as exc:
         print(f'[{name}] error: {exc}', file=sys.stderr)
@@ -190,7 +225,7 @@ def run(node_class, args=None):
         print(f'[{name}] shutdown interrupted rclpy ({exc}); stopped cleanly', file=sys.stderr)
     finally:
         if node is not None:
-            node.on_shutdown()
+            node.finalise()
             node.destroy_node()
         if rclpy.ok():
             rclpy.try_shutdown()

@@ -53,12 +53,9 @@ def reference_to_path(sampled, start_time_s, frame_id='odom'):
     return msg
 
 
-def path_to_reference(msg):
-    """(SampledReference with times relative to the first pose, start time s).
-
-    Raises ValueError for a path the steering cannot follow (fewer than two
-    poses, times not increasing, non-finite values).
-    """
+def path_arrays(msg):
+    """(stamps s, xs, ys, yaws) of a nav_msgs/Path, checked: 2 to MAX_PATH_POSES
+    poses, finite coordinates within MAX_COORDINATE_M. Raises ValueError."""
     if not 2 <= len(msg.poses) <= MAX_PATH_POSES:
         raise ValueError(f'a reference path needs 2 to {MAX_PATH_POSES} poses, got {len(msg.poses)}')
     t = [stamp_to_s(p.header.stamp) for p in msg.poses]
@@ -68,13 +65,27 @@ def path_to_reference(msg):
     if not all(math.isfinite(v) for v in th) or not all(
             -MAX_COORDINATE_M <= v <= MAX_COORDINATE_M for v in xs + ys):
         raise ValueError('reference path has NaN, infinite or out-of-range (> 1e6 m) coordinates')
+    return t, xs, ys, th
+
+
+def timed_path_to_reference(t, xs, ys, th):
+    """(SampledReference with times relative to the first pose, start time s)
+    of path_arrays() whose stamps are when the robot should be there."""
     t0 = t[0]
     rel = [ti - t0 for ti in t]
     if any(b <= a for a, b in zip(rel, rel[1:])):
-        raise ValueError('reference path pose stamps must increase strictly')
+        raise ValueError('reference path pose stamps must increase strictly (or be all equal: '
+                         'an untimed path)')
     if rel[-1] > MAX_DURATION_S:
         raise ValueError(f'reference path lasts {rel[-1]:.0f} s: at most {MAX_DURATION_S:g} s')
     return SampledReference(rel, xs, ys, th), t0
+
+
+def path_to_reference(msg):
+    """timed_path_to_reference(*path_arrays(msg)). Raises ValueError for a path
+    the steering cannot follow (fewer than two poses, times not increasing,
+    non-finite values)."""
+    return timed_path_to_reference(*path_arrays(msg))
 
 
 def odometry_msg(stamp, frame_id, child_frame_id, x, y, theta, v, w, pose_var, twist_var):

@@ -169,7 +169,7 @@ class DiffDriveSimNode(HfuzzyNode):
                 'latency_p50_ms': pct(0.50), 'latency_p99_ms': pct(0.99),
                 'latency_max_ms': lat[-1] * 1e3 if lat else None}
 
-    def on_shutdown(self):
+    def finalise(self):
         s = self.stats()
         if s['replies']:
             self.get_logger().info(

@@ -1,46 +1,112 @@
-"""fuzzy_steering: reference_path + odom to cmd_vel (position mode), or
+"""fuzzy_steering: a reference path + odom to cmd_vel (position mode), or
 cmd_vel_in relayed to cmd_vel (velocity mode). `mode` switches live. The
 steering law is the preset's `steering.algorithm`: the paper's fuzzy
 steering, or a baseline (kanayama, pure_pursuit) for comparison.
 
+Paths come on `reference_path` (any durability) or as goals of the
+`follow_path` action (nav2_msgs/action/FollowPath, when nav2_msgs is
+installed), in the odometry frame or in `map_frame_id` through map -> odom
+from /tf. A timed path (pose stamps increasing) is followed as stamped; an
+untimed one (stamps zero or all equal: a planner's, RViz's) gets a time law
+along its arc length (core.path_timing) from the robot's nearest point and
+speed. Every command is limited in speed and acceleration
+(core.command_limits); stops (path done, cancel, deactivation, mode switch)
+are sent at once.
+
 A command is computed for each odometry message (at most one per
 sample_time_s of its stamps), for the reference at the odometry's stamp: the
-loop runs at the encoders' pace with no timer jitter, and stops commanding
-when odometry stops (the velocity controller then times out to 0 V)."""
-from geometry_msgs.msg import Twist
-from nav_msgs.msg import Odometry, Path
+loop runs at the encoders' pace, and stops commanding when odometry stops
+(the velocity controller then times out to 0 V)."""
+import math
+import time
 
+from diagnostic_msgs.msg import DiagnosticStatus
+from geometry_msgs.msg import Twist, TwistStamped
+from nav_msgs.msg import Odometry, Path
+from rclpy.qos_event import SubscriptionEventCallbacks
+
+from hfuzzy_nav.core.command_limits import CommandLimiter
+from hfuzzy_nav.core.frames import compose
+from hfuzzy_nav.core.path_timing import SpeedLimits, is_untimed, timed_reference
 from hfuzzy_nav.ros.common import HfuzzyNode, run, within
-from hfuzzy_nav.ros.conversions import MAX_COORDINATE_M, path_to_reference, planar_pose, stamp_to_s
+from hfuzzy_nav.ros.conversions import (MAX_COORDINATE_M, path_arrays, planar_pose, s_to_stamp,
+                                        stamp_to_s, timed_path_to_reference)
 from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.parameters import accept
 from hfuzzy_nav.ros.preset_parameters import PresetParameters
-from hfuzzy_nav.ros.qos import CONTROL_QOS, LATCHED_QOS
+from hfuzzy_nav.ros.qos import CONTROL_QOS, LATCHED_QOS, PATH_QOS, SENSOR_QOS, TF_QOS, TF_STATIC_QOS
+from hfuzzy_nav.ros.transforms import TFMessage, EdgeListener
 
 IDLE_ZERO_COMMANDS = 5  # zero Twists sent when a path ends, before going silent
+DUPLICATE_WINDOW_S = 1.0   # a latched path arrives on both subscriptions within this
+LIMIT_KEYS = ('max_speed_mps', 'max_rate_radps', 'max_accel_mps2', 'max_angular_accel_radps2')
+
+
+class Tracking:
+    """The path being followed: its reference (times from start_s) in `frame`."""
+
+    def __init__(self, reference, start_s, frame, untimed, goal=None):
+        self.reference, self.start_s, self.frame = reference, start_s, frame
+        self.untimed, self.goal = untimed, goal
+        gx, gy, _, _ = reference.path_points()
+        self.points = (gx, gy)
+        seg = [0.0] + [math.hypot(gx[i + 1] - gx[i], gy[i + 1] - gy[i]) for i in range(len(gx) - 1)]
+        total, self.remaining = sum(seg), []
+        for d in seg:
+            total -= d
+            self.remaining.append(max(total, 0.0))
+
+    def distance_to_goal(self, x, y):
+        """Arc length left from the path point nearest (x, y)."""
+        gx, gy = self.points
+        i = int(((gx - x) ** 2 + (gy - y) ** 2).argmin())
+        return self.remaining[i]
+
+    def end_xy(self):
+        return float(self.reference.x[-1]), float(self.reference.y[-1])
 
 
 class FuzzySteeringNode(HfuzzyNode):
     entry = node('fuzzy_steering')
+    managed_capable = True
 
     def __init__(self):
         super().__init__()
         self.presets = PresetParameters(self, self.entry.preset_sections)
         self.steering = self.presets.preset.make_steering()
-        self.reference = None      # SampledReference, times relative to start_s
-        self.start_s = 0.0
-        self.pose = None           # (x, y, theta) from odom
+        self.tracking = None       # Tracking
+        self.pose = None           # (x, y, theta) from odom, odometry frame
+        self.speed = (0.0, 0.0)    # measured (v, w) from odom
+        self.odom_s = None         # the last odometry stamp
         self.zeros_left = 0
         self.last_command_s = None
-        self.pub = self.create_publisher(Twist, 'cmd_vel', CONTROL_QOS)
-        self.create_subscription(Path, 'reference_path', self.on_path, LATCHED_QOS)
-        self.create_subscription(Odometry, 'odom', self.on_odom, CONTROL_QOS)
+        self.recent_paths = []
+        self.limiter = CommandLimiter(*(self.p[k] for k in LIMIT_KEYS))
+        self.map_to_odom = EdgeListener(self.p['map_frame_id'], self.p['frame_id'])
+        if self.p['cmd_vel_stamped']:
+            self.pub = self.create_publisher(TwistStamped, 'cmd_vel', CONTROL_QOS)
+        else:
+            self.pub = self.create_publisher(Twist, 'cmd_vel', CONTROL_QOS)
+        quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
+        self.create_subscription(Path, 'reference_path', lambda m: self.on_path(m, 'latched'),
+                                 LATCHED_QOS, event_callbacks=quiet)   # volatile publishers: the other one
+        self.create_subscription(Path, 'reference_path', lambda m: self.on_path(m, 'volatile'),
+                                 PATH_QOS)
+        self.create_subscription(Odometry, 'odom', self.on_odom, SENSOR_QOS)
         self.create_subscription(Twist, 'cmd_vel_in', self.on_cmd_in, CONTROL_QOS)
+        if TFMessage is not None:
+            self.create_subscription(TFMessage, '/tf', self.map_to_odom.on_message, TF_QOS)
+            self.create_subscription(TFMessage, '/tf_static', self.map_to_odom.on_message,
+                                     TF_STATIC_QOS)
+        self.follow_path = None
+        try:
+            from hfuzzy_nav.ros.follow_path import FollowPathServer
+        except ImportError as exc:
+            self.get_logger().warning(f'no follow_path action: {exc} (scripts/setup-venv builds '
+                                      'nav2_msgs; on ROS, install ros-jazzy-nav2-msgs)')
+        else:
+            self.follow_path = FollowPathServer(self)
         self.add_on_set_parameters_callback(self.on_parameters)
-
-    @property
-    def tracking(self):
-        return self.reference is not None
 
     def on_parameters(self, params):
         updates, preset, reason = self.presets.check_parameters(self.entry.schema.by_name, params)
@@ -48,33 +114,102 @@ class FuzzySteeringNode(HfuzzyNode):
             return accept(False, reason)
         if preset is not None:
             self.steering = preset.make_steering()
-            if self.reference is not None:
-                self.steering.set_reference(self.reference)
+            if self.tracking is not None:
+                self.steering.set_reference(self.tracking.reference)
         if updates.get('mode', self.p['mode']) != self.p['mode']:
             self.get_logger().info(f"mode: {self.p['mode']} -> {updates['mode']}")
-            self.zeros_left = IDLE_ZERO_COMMANDS  # stop what the old mode commanded
+            tr = self.tracking
+            if tr is not None and tr.goal is not None:
+                self.stop('mode switched', ('aborted', 0, f"mode switched to {updates['mode']}"))
+            else:   # a topic path pauses: back in position mode, it goes on at its own times
+                self.zeros_left = IDLE_ZERO_COMMANDS   # stop what the old mode commanded
+                self.limiter.reset()
         self.p.update({k: v for k, v in updates.items() if k in self.p})
+        if any(k in updates for k in LIMIT_KEYS):
+            last = self.limiter.last
+            self.limiter = CommandLimiter(*(self.p[k] for k in LIMIT_KEYS))
+            self.limiter.reset(*last)
         return accept()
 
-    def on_path(self, msg):
+    # -- paths --------------------------------------------------------------
+
+    def on_path(self, msg, via):
+        now = time.monotonic()
+        self.recent_paths = [r for r in self.recent_paths if now - r[2] < DUPLICATE_WINDOW_S]
+        if any(v != via and msg == m for m, v, _ in self.recent_paths):
+            return        # a transient-local publisher's path, on the other subscription too
+        self.recent_paths.append((msg, via, now))
         if not msg.poses:
-            if self.tracking:
+            if self.tracking is not None and self.tracking.goal is None:
                 self.get_logger().info('reference path cancelled')
-                self.finish()
+                self.stop('cancelled')
+            return
+        if self.tracking is not None and self.tracking.goal is not None:
+            self.drop('reference_path', 'a follow_path goal is running: cancel it first')
             return
         try:
-            if msg.header.frame_id != self.p['frame_id']:
-                raise ValueError(f"frame {msg.header.frame_id!r} is not the odometry frame "
-                                 f"{self.p['frame_id']!r} (no transform is applied)")
-            reference, start_s = path_to_reference(msg)
+            self.follow(msg)
         except ValueError as exc:
             self.get_logger().error(f'reference path refused: {exc}')
             self.drop('reference_path', str(exc))
-            return
+
+    def follow(self, msg, goal=None):
+        """Start following `msg`; ValueError with the reason when it cannot be."""
+        if self.p['mode'] != 'position':
+            raise ValueError("mode is 'velocity': paths are followed in mode 'position'")
+        frame = msg.header.frame_id.lstrip('/')
+        if frame not in (self.p['frame_id'], self.p['map_frame_id']):
+            raise ValueError(f"frame {frame!r} is neither the odometry frame {self.p['frame_id']!r} "
+                             f"nor map_frame_id {self.p['map_frame_id']!r}")
+        if frame != self.p['frame_id'] and self.map_to_odom.transform is None:
+            raise ValueError(f"no {self.p['map_frame_id']} -> {self.p['frame_id']} transform on "
+                             '/tf yet')
+        t, xs, ys, th = path_arrays(msg)
+        untimed = is_untimed(t)
+        if untimed:
+            robot = self.robot_pose(frame)
+            if robot is None or self.odom_s is None:
+                raise ValueError('an untimed path starts at the robot: no odometry yet')
+            limits = SpeedLimits(self.p['max_speed_mps'], self.p['max_accel_mps2'],
+                                 self.p['max_lateral_accel_mps2'])
+            reference = timed_reference(xs, ys, limits, robot[:2], max(0.0, self.speed[0]))
+            start_s = self.odom_s
+        else:
+            reference, start_s = timed_path_to_reference(t, xs, ys, th)
+        was_idle = self.tracking is None
         self.steering.set_reference(reference)
-        self.reference, self.start_s = reference, start_s
-        self.get_logger().info(f'tracking a path of {len(msg.poses)} poses over '
-                               f'{self.reference.end_time_s:.1f} s')
+        self.tracking = Tracking(reference, start_s, frame, untimed, goal)
+        self.zeros_left = 0
+        if was_idle:
+            self.limiter.reset(*self.speed)   # ramp from what the robot does now
+        self.get_logger().info(f"tracking {'an untimed' if untimed else 'a'} path of "
+                               f'{len(msg.poses)} poses in {frame!r} over '
+                               f'{reference.end_time_s:.1f} s')
+        return self.tracking
+
+    def robot_pose(self, frame):
+        """The robot's pose in `frame` (the odometry frame or the map frame)."""
+        if self.pose is None:
+            return None
+        if frame == self.p['frame_id']:
+            return self.pose
+        t = self.map_to_odom.transform
+        return None if t is None else compose(t, self.pose)
+
+    def stop(self, why, outcome=None):
+        """End tracking (the goal, if any, ends with `outcome`) and send zeros at once."""
+        tracking, self.tracking = self.tracking, None
+        self.zeros_left = IDLE_ZERO_COMMANDS
+        self.limiter.reset()
+        self.send(0.0, 0.0, self.odom_s)
+        self.zeros_left -= 1
+        if tracking is not None and tracking.goal is not None and self.follow_path is not None:
+            self.follow_path.finish(tracking.goal, outcome or ('aborted', 0, why))
+
+    def on_inactive(self):
+        self.stop('deactivated', ('aborted', 0, 'the controller was deactivated'))
+
+    # -- the loop -----------------------------------------------------------
 
     def on_odom(self, msg):
         pose = planar_pose(msg.pose.pose)
@@ -84,46 +219,91 @@ class FuzzySteeringNode(HfuzzyNode):
         if msg.header.frame_id and msg.header.frame_id != self.p['frame_id']:
             self.drop('odom', f"frame {msg.header.frame_id!r} is not {self.p['frame_id']!r}")
             return
+        tw = msg.twist.twist
+        if within(self.p['max_speed_mps'] * 10.0, tw.linear.x) and within(100.0, tw.angular.z):
+            self.speed = (tw.linear.x, tw.angular.z)
         self.pose = pose
         t = stamp_to_s(msg.header.stamp)
+        self.odom_s = t
         min_gap = 0.5 * self.presets.preset.sample_time_s
         if self.last_command_s is not None and 0.0 <= t - self.last_command_s < min_gap:
             return
+        dt = self.presets.preset.sample_time_s if self.last_command_s is None else t - self.last_command_s
         self.last_command_s = t
-        self.on_tick(t)
+        self.on_tick(t, dt)
 
     def on_cmd_in(self, msg):
-        if self.p['mode'] != 'velocity':
+        if self.p['mode'] != 'velocity' or not self.active:
             return
-        if not (within(self.p['max_speed_mps'], msg.linear.x)
-                and within(self.p['max_rate_radps'], msg.angular.z)):
-            self.drop('cmd_vel_in', 'not finite or beyond max_speed_mps/max_rate_radps')
+        if not (math.isfinite(msg.linear.x) and math.isfinite(msg.angular.z)):
+            self.drop('cmd_vel_in', 'not finite')
             return
+        self.send(*self.limiter.limit(msg.linear.x, msg.angular.z,
+                                      self.presets.preset.sample_time_s), self.odom_s)
+
+    def send(self, v, w, stamp_s):
+        if self.p['cmd_vel_stamped']:
+            msg = TwistStamped()
+            msg.header.stamp = (self.get_clock().now().to_msg() if stamp_s is None
+                                else s_to_stamp(stamp_s))
+            msg.header.frame_id = self.p['base_frame_id']
+            twist = msg.twist
+        else:
+            msg = twist = Twist()
+        twist.linear.x, twist.angular.z = float(v), float(w)
         self.pub.publish(msg)
 
-    def finish(self):
-        self.reference = None
-        self.zeros_left = IDLE_ZERO_COMMANDS
-
-    def on_tick(self, stamp_s):
+    def on_tick(self, stamp_s, dt_s):
+        if self.follow_path is not None:
+            self.follow_path.poll()
         if self.zeros_left:
             self.zeros_left -= 1
-            self.pub.publish(Twist())
+            self.send(0.0, 0.0, stamp_s)
             return
-        if self.p['mode'] != 'position' or not self.tracking:
+        tr = self.tracking
+        if self.p['mode'] != 'position' or tr is None or not self.active:
             return
-        t = stamp_s - self.start_s
-        if t > self.reference.end_time_s + self.p['done_after_s']:
+        pose = self.robot_pose(tr.frame)
+        if pose is None:
+            self.stop(f'no {tr.frame} -> odometry transform',
+                      ('aborted', 'TF_ERROR', 'the map -> odom transform is gone'))
+            return
+        t = stamp_s - tr.start_s
+        end = tr.reference.end_time_s
+        if t >= end and tr.goal is not None:
+            gap = math.hypot(pose[0] - tr.end_xy()[0], pose[1] - tr.end_xy()[1])
+            if gap <= self.p['goal_tolerance_m']:
+                self.get_logger().info(f'goal reached ({gap:.3f} m from the last pose)')
+                self.stop('reached', ('succeeded', 0, ''))
+                return
+            if t > end + self.p['done_after_s']:
+                self.stop('late', ('aborted', 'PATIENCE_EXCEEDED',
+                                   f'{gap:.2f} m from the goal {self.p["done_after_s"]:g} s after '
+                                   'the reference ended'))
+                return
+        elif t > end + self.p['done_after_s']:
             self.get_logger().info('reference path done')
-            self.finish()
+            self.stop('done')
             return
-        rx, ry, rth, rv, rw = self.reference.at(t)
-        v, w = self.steering.command(*self.pose, rx, ry, rth, rv, rw)
-        vmax, wmax = self.p['max_speed_mps'], self.p['max_rate_radps']
-        cmd = Twist()
-        cmd.linear.x = float(min(vmax, max(-vmax, v)))
-        cmd.angular.z = float(min(wmax, max(-wmax, w)))
-        self.pub.publish(cmd)
+        rx, ry, rth, rv, rw = tr.reference.at(t)
+        v, w = self.steering.command(*pose, rx, ry, rth, rv, rw)
+        if not (math.isfinite(v) and math.isfinite(w)):
+            self.drop('command', 'the steering law gave a non-finite command')
+            v, w = 0.0, 0.0
+        self.send(*self.limiter.limit(v, w, dt_s), stamp_s)
+
+    def diagnostic_values(self):
+        now = self.get_clock().now().nanoseconds * 1e-9
+        tr = self.tracking
+        values = {'mode': self.p['mode'], 'active': self.active,
+                  'odom age s': 'never' if self.odom_s is None else f'{now - self.odom_s:.3f}',
+                  'tracking': 'no' if tr is None else
+                  f"{'goal' if tr.goal else 'topic'} path in {tr.frame}, "
+                  f"{'untimed' if tr.untimed else 'timed'}",
+                  'command limited': self.limiter.limited}
+        if tr is not None and self.odom_s is not None and now - self.odom_s > 0.5:
+            return DiagnosticStatus.ERROR, 'tracking but odometry is stale', values
+        return DiagnosticStatus.OK, 'running', values
 
 
 def main(args=None):

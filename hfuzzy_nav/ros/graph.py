@@ -20,7 +20,7 @@ MODES = ('position', 'velocity')
 OVERLOAD_RATIO = 0.9   # achieved below this share of the requested real-time factor: behind
 PARENT_PID_ENV = 'HFUZZY_NAV_PARENT_PID'   # set by a launcher: its nodes stop when it is gone
 GRAPH_TOPICS = ['joint_states', 'ground_truth/odom', 'odom', 'cmd_vel', 'cmd_vel_in',
-                'wheel_voltages', 'reference_path', '/clock']
+                'wheel_voltages', 'reference_path', '/clock', '/tf', '/diagnostics']
 JOINT_NAMES = (
     Param('left_joint', 'string', '', 'JointState name of the left wheel',
           default='left_wheel_joint', read_only=True),
@@ -35,6 +35,25 @@ COMMAND_LIMITS = (
     Param('max_rate_radps', 'double', 'rad/s', 'commands asking for a faster |w| are dropped',
           default=6.0, low=0.01, high=50.0),
 )
+STEERING_LIMITS = (
+    Param('max_speed_mps', 'double', 'm/s', 'limit on |v| of every command sent (feed-forward '
+          'included); the cruise speed of untimed paths', default=0.5, low=0.01, high=20.0),
+    Param('max_rate_radps', 'double', 'rad/s', 'limit on |w| of every command sent',
+          default=2.0, low=0.01, high=50.0),
+    Param('max_accel_mps2', 'double', 'm/s^2', 'limit on |dv/dt| of every command sent; the '
+          'acceleration and braking of untimed paths', default=1.0, low=0.01, high=1000.0),
+    Param('max_angular_accel_radps2', 'double', 'rad/s^2', 'limit on |dw/dt| of every command '
+          'sent', default=4.0, low=0.01, high=10000.0),
+    Param('max_lateral_accel_mps2', 'double', 'm/s^2', 'untimed paths slow in curves so that '
+          '|v w| stays below this (Regulated Pure Pursuit style)', default=0.5, low=0.01,
+          high=100.0),
+)
+MANAGED = Param('managed', 'bool', '', 'a lifecycle node that waits for configure and activate '
+                '(Nav2 lifecycle manager); false: it activates itself', default=False,
+                read_only=True)
+CMD_VEL_STAMPED = Param('cmd_vel_stamped', 'bool', '', 'cmd_vel is geometry_msgs/TwistStamped '
+                        '(Jazzy diff_drive_controller) instead of Twist', default=False,
+                        read_only=True)
 CONTROLLER_PRESET = Param('controller_preset', 'string', '',
                           'controller preset: paper, enhanced, kanayama, pure_pursuit or a path '
                           'to a preset .yaml', default='paper', read_only=True)
@@ -96,8 +115,13 @@ NODES = (
                   *_frames('odometry'),
                   *JOINT_NAMES,
                   *_pose('odometry'),
-                  Param('correction_gain', 'double', '', 'weight of a pose_correction: 1 replaces '
-                        'the estimate', default=1.0, low=1e-3, high=1.0),
+                  Param('publish_tf', 'bool', '', 'broadcast frame_id -> child_frame_id on /tf '
+                        'with each odom message', default=True, read_only=True),
+                  Param('map_frame_id', 'string', '', 'frame of pose_correction fixes: they move '
+                        'map_frame_id -> frame_id on /tf, never odom itself (REP-105)',
+                        default='map', read_only=True),
+                  Param('correction_gain', 'double', '', 'weight of a pose_correction: 1 moves '
+                        'the map pose to the fix', default=1.0, low=1e-3, high=1.0),
                   MAX_WHEEL_SPEED,
                   Param('max_gap_s', 'double', 's', 'readings further apart restart the '
                         'integration; stamps this far in the future are dropped', default=1.0,
@@ -115,8 +139,18 @@ NODES = (
     NodeEntry('velocity_controller', 'hfuzzy_nav.ros.velocity_controller',
               'the PFLC and PFAC (or PI wheel loops): cmd_vel, joint_states in; wheel_voltages out',
               Schema('velocity_controller', [
-                  Param('cmd_vel_stamped', 'bool', '', 'subscribe to geometry_msgs/TwistStamped '
-                        'instead of Twist', default=False, read_only=True),
+                  CMD_VEL_STAMPED,
+                  MANAGED,
+                  Param('output', 'string', '', 'volts: [left_V, right_V] on wheel_voltages; duty: '
+                        '[left, right] in [-1, 1] (volts / bus voltage) on wheel_commands, for a '
+                        "ros2_control forward command controller's <controller>/commands",
+                        default='volts', choices=('volts', 'duty'), read_only=True),
+                  Param('battery_timeout_s', 'double', 's', 'a battery_state older than this is '
+                        'ignored: duty cycles use supply_voltage_V', default=5.0, low=0.1,
+                        high=3600.0),
+                  Param('stop_on_zero_command', 'bool', '', 'a command of exactly v = w = 0 '
+                        'gives 0 V at once (the motors brake through their windings)',
+                        default=True),
                   Param('cmd_vel_timeout_s', 'double', 's', 'older commands are stale: the wheels '
                         'get 0 V', default=0.3, low=0.01, high=60.0),
                   Param('encoder_timeout_s', 'double', 's', 'no joint_states for this long (wall '
@@ -133,9 +167,24 @@ NODES = (
                         'cmd_vel_in', default='position', choices=MODES),
                   Param('done_after_s', 'double', 's', 'a path is done this long after its last '
                         'pose stamp', default=2.0, low=0.0, high=600.0),
-                  Param('frame_id', 'string', '', 'the odometry frame: paths and odometry in '
-                        'another frame are refused', default='odom', read_only=True),
-                  *COMMAND_LIMITS,
+                  Param('frame_id', 'string', '', 'the odometry frame: odometry in another frame '
+                        'is refused', default='odom', read_only=True),
+                  Param('map_frame_id', 'string', '', 'paths in this frame are followed through '
+                        'the latest map_frame_id -> frame_id on /tf; other frames are refused',
+                        default='map', read_only=True),
+                  Param('base_frame_id', 'string', '', 'frame of TwistStamped commands',
+                        default='base_link', read_only=True),
+                  CMD_VEL_STAMPED,
+                  MANAGED,
+                  *STEERING_LIMITS,
+                  Param('goal_tolerance_m', 'double', 'm', 'follow_path succeeds when the robot '
+                        'is this close to the last pose once the reference has ended',
+                        default=0.1, low=0.001, high=10.0),
+                  Param('progress_timeout_s', 'double', 's', 'follow_path fails '
+                        '(FAILED_TO_MAKE_PROGRESS) when the distance to the goal has not shrunk '
+                        'by min_progress_m in this long', default=10.0, low=0.1, high=600.0),
+                  Param('min_progress_m', 'double', 'm', 'see progress_timeout_s', default=0.05,
+                        low=0.0, high=10.0),
               ]), preset_sections=('sample_time_s', 'steering')),
     NodeEntry('path_publisher', 'hfuzzy_nav.ros.path_publisher',
               "a scenario's reference on reference_path (and its profile on cmd_vel_in)",

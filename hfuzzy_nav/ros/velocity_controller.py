@@ -1,13 +1,20 @@
 """velocity_controller: the PFLC and PFAC (or, with a baseline preset's
 `velocity_loops.type: pi`, PI wheel loops). cmd_vel (Twist, or TwistStamped
-by parameter) and the wheel speeds of joint_states to wheel_voltages
-(std_msgs/Float64MultiArray [left_V, right_V]), one output per encoder
-reading. 0 V when cmd_vel is stale or the encoders stop."""
+by parameter) and the wheel speeds of joint_states to wheel voltages, one
+output per encoder reading, over the measured interval between readings.
+
+Output `volts`: std_msgs/Float64MultiArray [left_V, right_V] on
+wheel_voltages. Output `duty`: [left, right] in [-1, 1] on wheel_commands,
+the volts divided by the bus voltage of battery_state (supply_voltage_V
+without one): what a ros2_control forward command controller takes on
+<controller>/commands. 0 V when cmd_vel is stale, when it is exactly zero
+(stop_on_zero_command), when the encoders stop, and on deactivation."""
 import time
 
+from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Twist, TwistStamped
 from rclpy.clock import Clock, ClockType
-from sensor_msgs.msg import JointState
+from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
 from hfuzzy_nav.core.dead_reckoning import WheelRates, body_velocity
@@ -16,11 +23,16 @@ from hfuzzy_nav.ros.conversions import stamp_to_s
 from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.parameters import accept, declare_robot
 from hfuzzy_nav.ros.preset_parameters import PresetParameters
-from hfuzzy_nav.ros.qos import CONTROL_QOS
+from hfuzzy_nav.ros.qos import CONTROL_QOS, SENSOR_QOS
+
+MAX_BUS_VOLTAGE_V = 1000.0
+RATE_CHECK_READINGS = 50       # readings averaged before the encoder rate is judged
+RATE_TOLERANCE = 0.2           # warn when the encoder period is 20 % off sample_time_s
 
 
 class VelocityControllerNode(HfuzzyNode):
     entry = node('velocity_controller')
+    managed_capable = True
 
     def __init__(self):
         super().__init__()
@@ -31,14 +43,23 @@ class VelocityControllerNode(HfuzzyNode):
         self.command = (0.0, 0.0)
         self.command_time_s = None       # node clock (sim time when used)
         self.encoder_wall_s = None       # steady clock
+        self.last_encoder_stamp_s = None
+        self.periods = []                # the first readings' intervals, for the rate check
+        self.rate_checked = False
+        self.bus_V = None                # (volts, steady time) of the last battery_state
         self.rates = WheelRates()        # for joint_states without a velocity field
         self.zeroed = False
-        self.pub = self.create_publisher(Float64MultiArray, 'wheel_voltages', CONTROL_QOS)
+        self.stats = {'outputs': 0, 'saturated': 0, 'latency_s': 0.0}
+        duty = self.p['output'] == 'duty'
+        self.pub = self.create_publisher(Float64MultiArray,
+                                         'wheel_commands' if duty else 'wheel_voltages', CONTROL_QOS)
+        if duty:
+            self.create_subscription(BatteryState, 'battery_state', self.on_battery, SENSOR_QOS)
         if self.p['cmd_vel_stamped']:
             self.create_subscription(TwistStamped, 'cmd_vel', lambda m: self.on_cmd(m.twist), CONTROL_QOS)
         else:
             self.create_subscription(Twist, 'cmd_vel', self.on_cmd, CONTROL_QOS)
-        self.create_subscription(JointState, 'joint_states', self.on_joints, CONTROL_QOS)
+        self.create_subscription(JointState, 'joint_states', self.on_joints, SENSOR_QOS)
         self.create_timer(0.05, self.on_watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self.on_parameters)
 
@@ -69,17 +90,52 @@ class VelocityControllerNode(HfuzzyNode):
             return
         self.command = (twist.linear.x, twist.angular.z)
         self.command_time_s = self.now_s()
+        if self.active and self.command == (0.0, 0.0) and self.p['stop_on_zero_command']:
+            self.publish_zero()     # at once, not at the next encoder reading
 
-    def wheel_speeds(self, msg):
+    def on_battery(self, msg):
+        if not (1.0 <= msg.voltage <= MAX_BUS_VOLTAGE_V):   # NaN (unknown) fails too
+            self.drop('battery_state', f'voltage {msg.voltage!r} not in [1, {MAX_BUS_VOLTAGE_V:g}] V')
+            return
+        self.bus_V = (msg.voltage, time.monotonic())
+
+    def bus_voltage(self):
+        if self.bus_V is not None and time.monotonic() - self.bus_V[1] <= self.p['battery_timeout_s']:
+            return self.bus_V[0]
+        return self.robot['supply_voltage_V']
+
+    def wheel_speeds(self, msg, stamp_s):
         i, j = msg.name.index(self.p['left_joint']), msg.name.index(self.p['right_joint'])
         if len(msg.velocity) > max(i, j):
             return msg.velocity[i], msg.velocity[j]
-        return self.rates.update_stamped(stamp_to_s(msg.header.stamp), msg.position[i],
-                                         msg.position[j])
+        return self.rates.update_stamped(stamp_s, msg.position[i], msg.position[j])
+
+    def interval(self, stamp_s):
+        """The measured interval since the last reading (None for the first or
+        an implausible one); warns once when the encoder rate is off."""
+        last, self.last_encoder_stamp_s = self.last_encoder_stamp_s, stamp_s
+        ts = self.presets.preset.sample_time_s
+        if last is None or not 0.0 < stamp_s - last <= 10.0 * ts:
+            return None
+        dt = stamp_s - last
+        if not self.rate_checked:
+            self.periods.append(dt)
+            if len(self.periods) >= RATE_CHECK_READINGS:
+                self.rate_checked = True
+                mean = sum(self.periods) / len(self.periods)
+                if abs(mean - ts) > RATE_TOLERANCE * ts:
+                    self.get_logger().warning(
+                        f'encoders arrive every {mean * 1e3:.1f} ms, more than '
+                        f'{RATE_TOLERANCE:.0%} off sample_time_s {ts * 1e3:.1f} ms: the loops use '
+                        'the measured interval, but their gains were tuned for sample_time_s')
+        return dt
 
     def on_joints(self, msg):
+        if not self.active:
+            return
+        stamp_s = stamp_to_s(msg.header.stamp)
         try:
-            speeds = self.wheel_speeds(msg)
+            speeds = self.wheel_speeds(msg, stamp_s)
         except (ValueError, IndexError):
             self.get_logger().warning('joint_states without both wheels', throttle_duration_sec=1.0)
             return
@@ -89,22 +145,33 @@ class VelocityControllerNode(HfuzzyNode):
             self.drop('joint_states', 'wheel speed not finite or beyond max_wheel_speed_radps')
             return
         self.encoder_wall_s = time.monotonic()
+        dt = self.interval(stamp_s)
         stale = (self.command_time_s is None
                  or self.now_s() - self.command_time_s > self.p['cmd_vel_timeout_s'])
-        if stale:
+        if stale or (self.command == (0.0, 0.0) and self.p['stop_on_zero_command']):
             self.publish_zero()
             return
         v, w = body_velocity(speeds[0], speeds[1], self.robot['wheel_radius_m'],
                              self.robot['half_track_m'])
-        left_V, right_V = self.controller.step(self.command[0], self.command[1], v, w)
+        left_V, right_V = self.controller.step(self.command[0], self.command[1], v, w, dt)
         self.zeroed = False
+        self.stats['saturated'] += bool(self.controller.saturated)
+        latency = self.now_s() - stamp_s
+        if 0.0 <= latency < 10.0:
+            self.stats['latency_s'] = max(self.stats['latency_s'], latency)
         self.publish(left_V, right_V)
 
     def on_watchdog(self):
+        if not self.active:
+            return
         if self.encoder_wall_s is None or time.monotonic() - self.encoder_wall_s > self.p['encoder_timeout_s']:
             if self.encoder_wall_s is not None and not self.zeroed:
                 self.get_logger().warning('encoders stale: wheels at 0 V')
             self.publish_zero()
+
+    def on_inactive(self):
+        self.zeroed = False
+        self.publish_zero()
 
     def publish_zero(self):
         if not self.zeroed:
@@ -114,9 +181,36 @@ class VelocityControllerNode(HfuzzyNode):
 
     def publish(self, left_V, right_V):
         msg = Float64MultiArray()
-        msg.layout.dim = [MultiArrayDimension(label='left_V,right_V', size=2, stride=2)]
-        msg.data = [float(left_V), float(right_V)]
+        self.stats['outputs'] += 1
+        if self.p['output'] == 'duty':
+            bus = self.bus_voltage()
+            left, right = (min(1.0, max(-1.0, u / bus)) for u in (left_V, right_V))
+            msg.layout.dim = [MultiArrayDimension(label='left_duty,right_duty', size=2, stride=2)]
+            msg.data = [float(left), float(right)]
+        else:
+            msg.layout.dim = [MultiArrayDimension(label='left_V,right_V', size=2, stride=2)]
+            msg.data = [float(left_V), float(right_V)]
         self.pub.publish(msg)
+
+    def diagnostic_values(self):
+        stats, self.stats = self.stats, {'outputs': 0, 'saturated': 0, 'latency_s': 0.0}
+        now_wall = time.monotonic()
+        enc_age = None if self.encoder_wall_s is None else now_wall - self.encoder_wall_s
+        cmd_age = None if self.command_time_s is None else self.now_s() - self.command_time_s
+        share = stats['saturated'] / stats['outputs'] if stats['outputs'] else 0.0
+        values = {'output rate Hz': stats['outputs'],
+                  'joint_states age s': 'never' if enc_age is None else f'{enc_age:.3f}',
+                  'cmd_vel age s': 'never' if cmd_age is None else f'{cmd_age:.3f}',
+                  'saturated share': f'{share:.2f}',
+                  'max latency s': f"{stats['latency_s']:.4f}",
+                  'bus voltage V': f'{self.bus_voltage():.2f}', 'active': self.active}
+        if not self.active:
+            return DiagnosticStatus.OK, 'inactive', values
+        if enc_age is None or enc_age > self.p['encoder_timeout_s']:
+            return DiagnosticStatus.ERROR, 'no encoder readings: wheels at 0 V', values
+        if share > 0.5:
+            return DiagnosticStatus.WARN, f'saturated {share:.0%} of the last second', values
+        return DiagnosticStatus.OK, 'running', values
 
 
 def main(args=None):

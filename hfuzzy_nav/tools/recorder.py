@@ -59,7 +59,7 @@ class RecorderNode(HfuzzyNode):
             write(info, clock.now().nanoseconds, data)
         return on_message
 
-    def on_shutdown(self):
+    def finalise(self):
         self.writer.close()
         counts = {t.name: t.count for t in self.writer.file.topics.values()}
         print(f'recorded {sum(counts.values())} messages to {self.writer.dir}', file=sys.stderr)

@@ -1,0 +1,98 @@
+"""The follow_path action server (nav2_msgs/action/FollowPath) of
+fuzzy_steering, so Nav2's navigator, with this node in place of its
+controller server, or any action client hands it paths: goals are checked
+and followed like reference_path messages, feedback (distance_to_goal,
+speed) at 10 Hz, a new goal preempts the running one (which is aborted),
+a cancel stops the robot. Imported only where nav2_msgs is installed."""
+import time
+
+from nav2_msgs.action import FollowPath
+from rclpy.action import ActionServer, CancelResponse, GoalResponse
+from rclpy.clock import Clock, ClockType
+from rclpy.task import Future
+
+FEEDBACK_PERIOD_S = 0.1
+
+
+class FollowPathServer:
+    def __init__(self, node):
+        self.node = node
+        self.running = {}      # goal handle -> Future of its outcome
+        self.progress = {}     # goal handle -> (best distance, steady time it was set)
+        self.server = ActionServer(node, FollowPath, 'follow_path', execute_callback=self.execute,
+                                   goal_callback=lambda _request: GoalResponse.ACCEPT,
+                                   handle_accepted_callback=self.accepted,
+                                   cancel_callback=lambda _handle: CancelResponse.ACCEPT)
+        node.create_timer(FEEDBACK_PERIOD_S, self.on_timer,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def accepted(self, handle):
+        for other in list(self.running):   # preemption: the newest goal wins
+            self.node.get_logger().info('follow_path: a new goal preempts the running one')
+            if self.node.tracking is not None and self.node.tracking.goal is other:
+                self.node.tracking.goal = None
+            self.finish(other, ('aborted', 0, 'preempted by a new goal'))
+        handle.execute()
+
+    async def execute(self, handle):
+        node = self.node
+        outcome = Future()
+        if not node.active:
+            return self.result(handle, ('aborted', 'UNKNOWN', 'the controller is not active'))
+        try:
+            node.follow(handle.request.path, goal=handle)
+        except ValueError as exc:
+            node.get_logger().error(f'follow_path: goal refused: {exc}')
+            return self.result(handle, ('aborted', 'INVALID_PATH', str(exc)))
+        self.running[handle] = outcome
+        self.progress[handle] = (float('inf'), time.monotonic())
+        await outcome
+        return self.result(handle, outcome.result())
+
+    def result(self, handle, outcome):
+        status, code, message = outcome
+        result = FollowPath.Result()
+        result.error_code = getattr(FollowPath.Result, code) if isinstance(code, str) else code
+        result.error_msg = message
+        {'succeeded': handle.succeed, 'canceled': handle.canceled}.get(status, handle.abort)()
+        self.running.pop(handle, None)
+        self.progress.pop(handle, None)
+        return result
+
+    def finish(self, handle, outcome):
+        """End a goal's execution with (status, error code or its name, message)."""
+        future = self.running.pop(handle, None)
+        self.progress.pop(handle, None)
+        if future is not None and not future.done():
+            future.set_result(outcome)
+
+    def poll(self):
+        """Cancel requests, from the control loop and the timer: stop at once."""
+        tr = self.node.tracking
+        if tr is not None and tr.goal is not None and tr.goal.is_cancel_requested:
+            self.node.get_logger().info('follow_path: cancelled: stopping')
+            self.node.stop('cancelled', ('canceled', 0, 'cancelled'))
+        for handle in [h for h in self.running if h.is_cancel_requested]:
+            self.finish(handle, ('canceled', 0, 'cancelled'))
+
+    def on_timer(self):
+        self.poll()
+        node, tr = self.node, self.node.tracking
+        if tr is None or tr.goal is None or tr.goal not in self.running:
+            return
+        pose = node.robot_pose(tr.frame)
+        if pose is None:
+            return
+        remaining = tr.distance_to_goal(pose[0], pose[1])
+        feedback = FollowPath.Feedback()
+        feedback.distance_to_goal = float(remaining)
+        feedback.speed = float(node.speed[0])
+        tr.goal.publish_feedback(feedback)
+        best, since = self.progress[tr.goal]
+        now = time.monotonic()
+        if remaining < best - node.p['min_progress_m']:
+            self.progress[tr.goal] = (remaining, now)
+        elif now - since > node.p['progress_timeout_s']:
+            node.stop('no progress', ('aborted', 'FAILED_TO_MAKE_PROGRESS',
+                                      f"{remaining:.2f} m to go and no {node.p['min_progress_m']:g} m "
+                                      f"of progress in {node.p['progress_timeout_s']:g} s"))

@@ -1,0 +1,109 @@
+"""fuzzy_steering over DDS with the paths and commands of a real stack:
+untimed volatile paths (a planner's, RViz's), paths in map through /tf,
+TwistStamped commands, and the speed and acceleration limits on every
+command it sends."""
+import math
+
+import pytest
+from geometry_msgs.msg import Twist, TwistStamped
+from nav_msgs.msg import Path
+
+from hfuzzy_nav.ros.qos import PATH_QOS, TF_QOS
+from hfuzzy_nav.ros.transforms import TFMessage, transform_stamped
+from ros_harness import NodeProc
+from test_fuzzy_steering_node import MODULE, OdomStream
+from untimed_paths import untimed_path
+
+LIMITS = ('-p', 'max_speed_mps:=0.5', '-p', 'max_accel_mps2:=1.0', '-p', 'max_rate_radps:=1.0',
+          '-p', 'max_angular_accel_radps2:=4.0')
+
+
+def line(dx, dy, n=60, step=0.05):
+    return [(k * step * dx, k * step * dy) for k in range(n)]
+
+
+def start(probe, procs, *args, kind=Twist):
+    procs.append(NodeProc(MODULE, '-p', 'controller_preset:=enhanced', *LIMITS, *args))
+    cmds = probe.subscribe(kind, 'cmd_vel')
+    odom = OdomStream(probe)
+    odom.pose = (0.0, 0.0, 0.0)
+    path = probe.publisher(Path, 'reference_path', PATH_QOS)      # volatile, like RViz
+    probe.spin_until(lambda: odom.get_subscription_count() > 0 and path.get_subscription_count() > 0,
+                     30.0, 'fuzzy_steering to subscribe')
+    probe.spin_for(0.5)
+    return cmds, odom, path
+
+
+def test_an_untimed_volatile_path_is_followed_within_the_limits(probe, procs):
+    cmds, odom, path = start(probe, procs)
+    try:
+        path.publish(untimed_path(line(1.0, 0.0)))
+        probe.spin_until(lambda: len(cmds) > 40, 10.0, 'commands')
+    finally:
+        odom.stop()
+    v = [c.linear.x for c in cmds]
+    assert max(v) > 0.2 and max(v) <= 0.5 + 1e-9
+    # commands come per odometry message (50 Hz here): 1 m/s^2 allows 0.02 m/s a step
+    assert all(b - a <= 1.0 * 0.02 * 1.5 + 1e-9 for a, b in zip(v, v[1:]))
+    assert all(abs(c.angular.z) <= 1.0 + 1e-9 for c in cmds)
+
+
+def test_commands_can_be_twist_stamped_in_base_link(probe, procs):
+    cmds, odom, path = start(probe, procs, '-p', 'cmd_vel_stamped:=true', kind=TwistStamped)
+    try:
+        path.publish(untimed_path(line(1.0, 0.0)))
+        probe.spin_until(lambda: len(cmds) > 5, 10.0, 'stamped commands')
+    finally:
+        odom.stop()
+    assert all(c.header.frame_id == 'base_link' for c in cmds)
+    assert cmds[-1].header.stamp.sec > 0 and cmds[-1].twist.linear.x > 0.0
+
+
+def test_a_path_in_map_is_followed_through_map_to_odom(probe, procs):
+    cmds, odom, path = start(probe, procs)
+    tf = probe.publisher(TFMessage, '/tf', TF_QOS)
+    try:
+        path.publish(untimed_path(line(1.0, 0.0), frame='map'))   # no transform yet: refused
+        probe.spin_for(0.5)
+        assert not cmds
+        probe.spin_until(lambda: tf.get_subscription_count() > 0, 10.0, '/tf subscriber')
+        # odom is turned +90 degrees in map: the robot (odom heading 0) faces map +y,
+        # so a path along map +x lies to its right
+        for _ in range(5):
+            tf.publish(TFMessage(transforms=[transform_stamped(probe.node.get_clock().now().to_msg(),
+                                                               'map', 'odom', 0.0, 0.0, math.pi / 2)]))
+            probe.spin_for(0.05)
+        path.publish(untimed_path(line(1.0, 0.0), frame='map'))
+        probe.spin_until(lambda: len(cmds) > 20, 10.0, 'commands for the map path')
+    finally:
+        odom.stop()
+    assert sum(c.angular.z for c in cmds[-10:]) < -1.0     # turning right, hard
+
+
+def test_paths_in_other_frames_are_refused(probe, procs):
+    cmds, odom, path = start(probe, procs)
+    try:
+        path.publish(untimed_path(line(1.0, 0.0), frame='base_link'))
+        probe.spin_for(1.0)
+    finally:
+        odom.stop()
+    assert not cmds
+
+
+def test_velocity_mode_commands_are_limited_too(probe, procs):
+    procs.append(NodeProc(MODULE, '-p', 'mode:=velocity', *LIMITS))
+    cmds = probe.subscribe(Twist, 'cmd_vel')
+    cmd_in = probe.publisher(Twist, 'cmd_vel_in')
+    probe.spin_until(lambda: cmd_in.get_subscription_count() > 0, 30.0, 'fuzzy_steering')
+    probe.spin_for(0.5)
+    msg = Twist()
+    msg.linear.x, msg.angular.z = 2.0, -3.0       # beyond both limits
+    for _ in range(80):
+        cmd_in.publish(msg)
+        probe.spin_for(0.01)
+    probe.spin_until(lambda: len(cmds) > 60, 5.0, 'relayed commands')
+    v = [c.linear.x for c in cmds]
+    assert v[0] == pytest.approx(0.01)           # 1 m/s^2 over a 10 ms sample
+    assert max(v) == pytest.approx(0.5)
+    assert min(c.angular.z for c in cmds) == pytest.approx(-1.0)
+    assert all(b - a <= 0.01 + 1e-9 for a, b in zip(v, v[1:]))
