@@ -43,7 +43,7 @@ def test_layout_metadata_and_channel_metadata(tmp_path):
     assert topics['/cmd_vel']['message_count'] == 250
     meta = topics['/cmd_vel']['topic_metadata']
     assert meta['type_description_hash'].startswith('RIHS01_')
-    qos = yaml.safe_load(meta['offered_qos_profiles'])
+    qos = meta['offered_qos_profiles']
     assert qos[0]['durability'] == 'transient_local' and qos[0]['history'] == 'keep_last'
     with open(bag / 'run1_0.mcap', 'rb') as fh:
         reader = make_reader(fh)

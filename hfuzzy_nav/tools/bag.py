@@ -2,7 +2,16 @@
 flushed often), reading (every chunk's CRC checked, damaged chunks skipped:
 bag_scan.py), and repairing a bag left without its footer or its
 metadata.yaml, or with damaged chunks. No rclpy in here; messages stay CDR bytes until decoded with
-rosbags' typestore."""
+rosbags' typestore.
+
+The bag is laid out as rosbag2 Jazzy lays it out (branch jazzy of ros2/rosbag2):
+metadata.yaml at version 9 with each topic's offered_qos_profiles a YAML
+sequence of QoS maps (rosbag2_storage/include/rosbag2_storage/yaml.hpp,
+rosbag2_storage/src/rosbag2_storage/qos.cpp); in the MCAP file (profile ros2,
+schemas ros2msg) the channel metadata offered_qos_profiles is that sequence as
+one string, and a metadata record `rosbag2` holds the same bag metadata under
+`serialized_metadata` (rosbag2_storage_mcap/src/mcap_storage.cpp), written at
+close and by `repair`. Bags in the older string form still read."""
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -17,12 +26,28 @@ from hfuzzy_nav.tools.bag_scan import scan
 
 METADATA_FILE = 'metadata.yaml'
 BAG_VERSION = 9
+ROS_DISTRO = 'jazzy'
 INFINITE_DURATION = {'sec': 9223372036, 'nsec': 854775807}   # RMW_DURATION_INFINITE
 DEFAULT_QOS = {'history': 'keep_last', 'depth': 10, 'reliability': 'reliable',
                'durability': 'volatile', 'deadline': INFINITE_DURATION,
                'lifespan': INFINITE_DURATION, 'liveliness': 'automatic',
                'liveliness_lease_duration': INFINITE_DURATION,
                'avoid_ros_namespace_conventions': False}
+# rmw's policy enums by value (rmw/include/rmw/types.h, jazzy), named as
+# rmw/src/qos_string_conversions.c names them; rosbag2 writes 'unknown' for the
+# *_UNKNOWN values (rosbag2_storage/src/rosbag2_storage/qos.cpp). None: a value
+# without a name (the deprecated MANUAL_BY_NODE).
+QOS_POLICIES = {
+    'history': ('system_default', 'keep_last', 'keep_all', 'unknown'),
+    'reliability': ('system_default', 'reliable', 'best_effort', 'unknown', 'best_available'),
+    'durability': ('system_default', 'transient_local', 'volatile', 'unknown', 'best_available'),
+    'liveliness': ('system_default', 'automatic', None, 'manual_by_topic', 'unknown',
+                   'best_available'),
+}
+QOS_DURATIONS = ('deadline', 'lifespan', 'liveliness_lease_duration')
+# Foxy's RMW "infinite" values, which rosbag2 reads as RMW_DURATION_INFINITE (qos.cpp).
+_FOXY_INFINITE = ({'sec': 0x7FFFFFFF, 'nsec': 0xFFFFFFFF}, {'sec': 0x7FFFFFFF, 'nsec': 0x7FFFFFFF})
+_UINT64 = 2 ** 64
 
 
 class BagError(HfuzzyError):
@@ -41,14 +66,109 @@ def typestore():
     return _typestore
 
 
-class _NoAliases(yaml.SafeDumper):
+class _Rosbag2Dumper(yaml.SafeDumper):
+    """Block YAML laid out as yaml-cpp lays out rosbag2's: sequences indented
+    under their key, empty strings as "", null as ~, no aliases."""
+
     def ignore_aliases(self, data):
         return True
 
+    def increase_indent(self, flow=False, indentless=False):
+        return super().increase_indent(flow, False)
+
+
+_Rosbag2Dumper.add_representer(str, lambda dumper, s: dumper.represent_scalar(
+    'tag:yaml.org,2002:str', s, style='"' if s == '' else None))
+_Rosbag2Dumper.add_representer(type(None), lambda dumper, _: dumper.represent_scalar(
+    'tag:yaml.org,2002:null', '~'))
+
+
+def _dump(data):
+    return yaml.dump(data, Dumper=_Rosbag2Dumper, sort_keys=False, default_flow_style=False,
+                     allow_unicode=True, width=1 << 30)
+
+
+def _policy(key, value, strict):
+    names = QOS_POLICIES[key]
+    if isinstance(value, int) and not isinstance(value, bool):   # the version-8 form
+        if 0 <= value < len(names) and names[value] is not None:
+            return names[value]
+        if strict:
+            raise BagError(f'QoS {key}: no such policy value {value}')
+        return 'unknown'
+    if isinstance(value, str) and value in names:
+        return value
+    if strict:
+        raise BagError(f'QoS {key}: {value!r} is not one of {", ".join(n for n in names if n)}')
+    return 'unknown'   # what rmw_qos_*_policy_from_str gives rosbag2 for any other word
+
+
+def _duration(key, value):
+    if not (isinstance(value, dict) and all(
+            isinstance(value.get(k), int) and not isinstance(value.get(k), bool)
+            and 0 <= value[k] < _UINT64 for k in ('sec', 'nsec'))):
+        raise BagError(f'QoS {key}: expected {{sec, nsec}} as non-negative integers, got {value!r}')
+    value = {'sec': value['sec'], 'nsec': value['nsec']}
+    return dict(INFINITE_DURATION) if value in _FOXY_INFINITE else value
+
+
+def qos_profile(profile, strict=True):
+    """One QoS profile as rosbag2 Jazzy writes it at version 9 (its keys in its
+    order, policies as words, durations as {sec, nsec}), missing keys from
+    DEFAULT_QOS. Integer policies (the version-8 form) become words. With
+    `strict` (writing), unknown keys and policy words are a BagError; without
+    (reading), unknown words read as 'unknown' as rosbag2 reads them."""
+    if not isinstance(profile, dict):
+        raise BagError(f'a QoS profile must be a mapping, got {type(profile).__name__}')
+    extra = sorted(str(k) for k in profile if k not in DEFAULT_QOS)
+    if extra and strict:
+        raise BagError(f'QoS profile: unknown key {extra[0]!r}')
+    p = dict(DEFAULT_QOS, **{k: v for k, v in profile.items() if k in DEFAULT_QOS})
+    depth = p['depth']
+    if not isinstance(depth, int) or isinstance(depth, bool) or not 0 <= depth < _UINT64:
+        raise BagError(f'QoS depth: expected a non-negative integer, got {depth!r}')
+    if not isinstance(p['avoid_ros_namespace_conventions'], bool):
+        raise BagError('QoS avoid_ros_namespace_conventions: expected true or false')
+    out = {}
+    for key in DEFAULT_QOS:
+        if key in QOS_POLICIES:
+            out[key] = _policy(key, p[key], strict)
+        elif key in QOS_DURATIONS:
+            out[key] = _duration(key, p[key])
+        else:
+            out[key] = p[key]
+    return out
+
+
+def qos_profiles(value, strict=False):
+    """The profiles of an offered_qos_profiles value in any form rosbag2 has
+    written: a YAML sequence (metadata.yaml version 9), or one string holding
+    that sequence (MCAP channel metadata; metadata.yaml versions 4-8, with
+    integer policies, and this package's older version-9 bags). '' is none."""
+    if isinstance(value, str):
+        if not value.strip():
+            return []
+        try:
+            value = parse_yaml(value)
+        except yaml.YAMLError:
+            raise BagError('offered_qos_profiles: not YAML') from None
+    if not isinstance(value, list):
+        raise BagError(f'offered_qos_profiles: expected a sequence, got {type(value).__name__}')
+    return [qos_profile(p, strict) for p in value]
+
 
 def qos_yaml(profiles):
-    """The offered_qos_profiles string rosbag2 Jazzy writes (version 9 enums as words)."""
-    return yaml.dump([dict(DEFAULT_QOS, **p) for p in profiles], Dumper=_NoAliases, sort_keys=False)
+    """The offered_qos_profiles string rosbag2 Jazzy writes in MCAP channel
+    metadata (serialize_rclcpp_qos_vector at version 9: policies as words)."""
+    return _dump(qos_profiles(list(profiles), strict=True))
+
+
+def _readable_qos(value):
+    """The profiles of a value read from a bag, [] when they are unreadable."""
+    try:
+        return qos_profiles(value)
+    except BagError:
+        return []
 
 
 @dataclass
@@ -144,7 +264,7 @@ class BagWriter:
         if msgtype not in self.schemas:
             text = ts.generate_msgdef(msgtype, ros_version=2)[0]
             self.schemas[msgtype] = self.writer.register_schema(msgtype, 'ros2msg', text.encode())
-        info = TopicInfo(name, msgtype, qos_yaml(qos_profiles) if qos_profiles else qos_yaml([{}]),
+        info = TopicInfo(name, msgtype, qos_yaml(qos_profiles or [{}]),
                          type_hash or ts.hash_rihs01(msgtype))
         info.channel_id = self.writer.register_channel(
             name, 'cdr', self.schemas[msgtype],
@@ -161,15 +281,22 @@ class BagWriter:
         self.writer.flush()  # ends the chunk in progress and flushes the file
 
     def close(self):
+        """Finish the MCAP file (with rosbag2's `rosbag2` metadata record) and
+        write metadata.yaml."""
         if self.closed:
             return
         self.closed = True
+        info = bag_metadata([self.file])
+        add_rosbag2_record(self.writer, info)
         self.writer.finish()
         self.stream.close()
-        write_metadata(self.dir, [self.file])
+        _write_metadata_file(self.dir, info)
 
 
-def write_metadata(bag_dir, files):
+def bag_metadata(files, custom_data=None):
+    """The bag's metadata, every field rosbag2 Jazzy writes at version 9, in its
+    order (YAML::convert<rosbag2_storage::BagMetadata>::encode in
+    rosbag2_storage/include/rosbag2_storage/yaml.hpp)."""
     start = min((f.start_ns for f in files if f.start_ns is not None), default=0)
     end = max((f.end_ns for f in files if f.end_ns is not None), default=0)
     topics = {}
@@ -177,10 +304,11 @@ def write_metadata(bag_dir, files):
         for t in f.topics.values():
             entry = topics.setdefault(t.name, {'topic_metadata': {
                 'name': t.name, 'type': t.msgtype, 'serialization_format': 'cdr',
-                'offered_qos_profiles': t.qos_profiles, 'type_description_hash': t.type_hash},
+                'offered_qos_profiles': _readable_qos(t.qos_profiles),
+                'type_description_hash': t.type_hash or ''},
                 'message_count': 0})
             entry['message_count'] += t.count
-    info = {
+    return {
         'version': BAG_VERSION,
         'storage_identifier': 'mcap',
         'duration': {'nanoseconds': end - start},
@@ -194,11 +322,38 @@ def write_metadata(bag_dir, files):
                    'starting_time': {'nanoseconds_since_epoch': f.start_ns or 0},
                    'duration': {'nanoseconds': (f.end_ns or 0) - (f.start_ns or 0)},
                    'message_count': f.count} for f in files],
-        'custom_data': {},
-        'ros_distro': 'jazzy',
+        'custom_data': dict(custom_data) if custom_data else None,   # yaml-cpp writes {} as ~
+        'ros_distro': ROS_DISTRO,
     }
-    text = yaml.safe_dump({'rosbag2_bagfile_information': info}, sort_keys=False)
-    (Path(bag_dir) / METADATA_FILE).write_text(text)
+
+
+def serialized_metadata(info):
+    """The text rosbag2's MCAP plugin stores as `serialized_metadata` (YAML::Dump
+    of the encoded BagMetadata: no `rosbag2_bagfile_information` key above it)."""
+    return _dump(info).rstrip('\n')
+
+
+def add_rosbag2_record(writer, info):
+    """The MCAP metadata record rosbag2's MCAP plugin writes (MCAPStorage::update_metadata
+    in rosbag2_storage_mcap/src/mcap_storage.cpp). Reading a bare .mcap file, the
+    plugin finds it through the summary's metadata index (MCAPStorage::read_metadata)
+    for the version, compression, files, custom_data and ros_distro; a bag cut
+    short has no summary, so this is written at close (and by `repair`)."""
+    writer.add_metadata('rosbag2', {'serialized_metadata': serialized_metadata(info)})
+
+
+def _write_metadata_file(bag_dir, info):
+    path = Path(bag_dir) / METADATA_FILE
+    tmp = path.with_name(METADATA_FILE + '.tmp')
+    tmp.write_text(_dump({'rosbag2_bagfile_information': info}))
+    tmp.replace(path)
+
+
+def write_metadata(bag_dir, files):
+    """Write metadata.yaml for `files` (BagFiles); returns the metadata written."""
+    info = bag_metadata(files)
+    _write_metadata_file(bag_dir, info)
+    return info
 
 
 @dataclass
@@ -213,7 +368,12 @@ class BagMessage:
 class BagReader:
     """A complete bag (metadata.yaml and MCAP files with their footers), read
     with every chunk's CRC checked. A damaged chunk is reported (`damaged`,
-    and a warning through `warn`) and skipped, or refused with `strict`."""
+    and a warning through `warn`) and skipped, or refused with `strict`.
+
+    `topics` maps a topic to (type, offered_qos_profiles string) as the MCAP
+    channel holds it, or, for a channel without it, as metadata.yaml does (a
+    sequence at version 9, a string before; converted to the string form);
+    `qos` maps a topic to those profiles as dicts in rosbag2 Jazzy's form."""
 
     def __init__(self, bag, strict=False, warn=None):
         path = Path(bag)
@@ -227,11 +387,13 @@ class BagReader:
             if not meta.is_file():
                 raise BagError(f'{path}: incomplete bag (no {METADATA_FILE}); '
                                f'run `hfuzzy-nav bag repair {path}`')
-            files = [path / p for p in _relative_file_paths(meta)]
+            names, meta_qos = _read_metadata(meta)
+            files = [path / p for p in names]
         else:
-            files = [path]
+            files, meta_qos = [path], {}
         self.path, self.files = path, files
         self.topics = {}      # name -> (msgtype, qos string)
+        self.qos = {}         # name -> [QoS profile dicts]
         self.damaged = []     # (file, offset, reason)
         self._messages = []   # BagMessage, in log-time order
         for f in files:
@@ -249,8 +411,12 @@ class BagReader:
             for cid, ch in found.channels.items():
                 schema = found.schemas.get(ch.schema_id)
                 names[cid] = (ch.topic, schema.name if schema else '')
-                self.topics.setdefault(ch.topic, (names[cid][1],
-                                                  ch.metadata.get('offered_qos_profiles', '')))
+                qos_text = ch.metadata.get('offered_qos_profiles', '')
+                if not qos_text and ch.topic in meta_qos:
+                    qos_text = meta_qos[ch.topic]
+                if ch.topic not in self.topics:
+                    self.topics[ch.topic] = (names[cid][1], qos_text)
+                    self.qos[ch.topic] = _readable_qos(qos_text)
             for m in found.messages:
                 if m.channel_id in names:
                     topic, msgtype = names[m.channel_id]
@@ -270,8 +436,10 @@ class BagReader:
         return out
 
 
-def _relative_file_paths(meta):
-    """The bag's MCAP file names: plain names of regular files in the bag directory."""
+def _read_metadata(meta):
+    """The bag's MCAP file names (plain names of regular files in the bag
+    directory) and {topic: offered_qos_profiles string} of the topics whose QoS
+    metadata.yaml holds readably, in either form."""
     try:
         if meta.stat().st_size > MAX_FILE_BYTES:
             raise BagError(f'{meta}: larger than {MAX_FILE_BYTES} bytes: not a rosbag2 metadata file')
@@ -285,7 +453,21 @@ def _relative_file_paths(meta):
         path = meta.parent / name
         if Path(name).name != name or name in ('.', '..') or not path.is_file():
             raise BagError(f'{meta}: relative_file_paths names {name!r}, not a file of the bag')
-    return files
+    return files, _metadata_qos(info)
+
+
+def _metadata_qos(info):
+    out = {}
+    topics = info.get('topics_with_message_count') if isinstance(info, dict) else None
+    for entry in topics if isinstance(topics, list) else ():
+        meta = entry.get('topic_metadata') if isinstance(entry, dict) else None
+        if not isinstance(meta, dict) or not isinstance(meta.get('name'), str):
+            continue
+        try:
+            out.setdefault(meta['name'], qos_yaml(qos_profiles(meta.get('offered_qos_profiles', ''))))
+        except BagError:
+            continue
+    return out
 
 
 def _scan_file(path):
@@ -335,17 +517,27 @@ def repair(bag, warn=lambda line: None):
     damaged = src.with_name(src.stem + '.damaged.mcap')
     src.replace(damaged)
     out = BagFile(src)
+    notes = []
     with open(src, 'wb') as fh:
         writer = mcap_writer(fh, 1024 * 1024, 'hfuzzy_nav repair')
         schema_ids = {sid: writer.register_schema(s.name, s.encoding, s.data)
                       for sid, s in schemas.items()}
         topic_of = {}
         for cid, ch in channels.items():
+            # The channel metadata as rosbag2 Jazzy writes it: QoS as words (an
+            # older bag's integers converted), and both keys present.
+            try:
+                qos = qos_profiles(ch.metadata.get('offered_qos_profiles', ''))
+            except BagError as exc:
+                qos = []
+                notes.append(f'{src}: {ch.topic}: {exc}; written as none')
+            metadata = dict(ch.metadata, offered_qos_profiles=qos_yaml(qos),
+                            topic_type_hash=ch.metadata.get('topic_type_hash', ''))
             new_id = writer.register_channel(ch.topic, ch.message_encoding,
-                                             schema_ids.get(ch.schema_id, 0), ch.metadata)
+                                             schema_ids.get(ch.schema_id, 0), metadata)
             name = schemas[ch.schema_id].name if ch.schema_id in schemas else ''
-            info = TopicInfo(ch.topic, name, ch.metadata.get('offered_qos_profiles', ''),
-                             ch.metadata.get('topic_type_hash', ''), channel_id=new_id)
+            info = TopicInfo(ch.topic, name, metadata['offered_qos_profiles'],
+                             metadata['topic_type_hash'], channel_id=new_id)
             out.topics[ch.topic] = info
             topic_of[cid] = info
         for m in sorted(messages, key=lambda m: m.log_time):
@@ -355,11 +547,15 @@ def repair(bag, warn=lambda line: None):
             writer.add_message(info.channel_id, log_time=m.log_time, data=m.data,
                                publish_time=m.publish_time, sequence=m.sequence)
             out.seen(info, m.log_time)
+        info = bag_metadata([out])
+        add_rosbag2_record(writer, info)
         writer.finish()
-    write_metadata(bag_dir, [out])
+    _write_metadata_file(bag_dir, info)
     damaged.unlink()
     for offset, reason in found.damaged:
         warn(f'{src}: skipped at byte {offset}: {reason}')
+    for note in notes:
+        warn(note)
     return bag_dir, {t.name: t.count for t in out.topics.values()}
 
 

@@ -26,12 +26,17 @@ def profile_to_dict(q):
 
 
 def dict_to_profile(d, depth=None):
-    """The QoSProfile to replay with (history keep-last, depth as recorded or given)."""
+    """The QoSProfile to replay with (history keep-last, depth as recorded or given),
+    from a profile in either of rosbag2's forms (policies as words, version 9, or
+    as integers, version 8). A policy the bag leaves unknown gets the default:
+    rmw refuses a publisher with an unknown policy."""
     def enum(kind, key, default):
         value = d.get(key, default)
-        if isinstance(value, int):
-            return kind(value)
-        return kind[str(value).upper()] if str(value).upper() in kind.__members__ else kind[default.upper()]
+        try:
+            found = kind(value) if isinstance(value, int) else kind[str(value).upper()]
+        except (ValueError, KeyError):
+            found = None
+        return kind[default.upper()] if found is None or found.name == 'UNKNOWN' else found
 
     profile = QoSProfile(depth=int(depth or d.get('depth') or 10),
                          history=HistoryPolicy.KEEP_LAST,
