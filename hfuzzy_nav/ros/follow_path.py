@@ -14,11 +14,23 @@ from rclpy.task import Future
 FEEDBACK_PERIOD_S = 0.1
 
 
+def key(handle):
+    return bytes(handle.goal_id.uuid)
+
+
+class Goal:
+    """A running goal: its handle, the Future its execution awaits, and its
+    progress (the best distance to the goal so far, and since when)."""
+
+    def __init__(self, handle, outcome):
+        self.handle, self.outcome = handle, outcome
+        self.best_m, self.since = float('inf'), time.monotonic()
+
+
 class FollowPathServer:
     def __init__(self, node):
         self.node = node
-        self.running = {}      # goal handle -> Future of its outcome
-        self.progress = {}     # goal handle -> (best distance, steady time it was set)
+        self.running = {}      # goal id -> Goal (handles are not hashable)
         self.server = ActionServer(node, FollowPath, 'follow_path', execute_callback=self.execute,
                                    goal_callback=lambda _request: GoalResponse.ACCEPT,
                                    handle_accepted_callback=self.accepted,
@@ -27,7 +39,7 @@ class FollowPathServer:
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
 
     def accepted(self, handle):
-        for other in list(self.running):   # preemption: the newest goal wins
+        for other in [g.handle for g in self.running.values()]:   # preemption: the newest wins
             self.node.get_logger().info('follow_path: a new goal preempts the running one')
             if self.node.tracking is not None and self.node.tracking.goal is other:
                 self.node.tracking.goal = None
@@ -44,8 +56,7 @@ class FollowPathServer:
         except ValueError as exc:
             node.get_logger().error(f'follow_path: goal refused: {exc}')
             return self.result(handle, ('aborted', 'INVALID_PATH', str(exc)))
-        self.running[handle] = outcome
-        self.progress[handle] = (float('inf'), time.monotonic())
+        self.running[key(handle)] = Goal(handle, outcome)
         await outcome
         return self.result(handle, outcome.result())
 
@@ -55,16 +66,14 @@ class FollowPathServer:
         result.error_code = getattr(FollowPath.Result, code) if isinstance(code, str) else code
         result.error_msg = message
         {'succeeded': handle.succeed, 'canceled': handle.canceled}.get(status, handle.abort)()
-        self.running.pop(handle, None)
-        self.progress.pop(handle, None)
+        self.running.pop(key(handle), None)
         return result
 
     def finish(self, handle, outcome):
         """End a goal's execution with (status, error code or its name, message)."""
-        future = self.running.pop(handle, None)
-        self.progress.pop(handle, None)
-        if future is not None and not future.done():
-            future.set_result(outcome)
+        goal = self.running.pop(key(handle), None)
+        if goal is not None and not goal.outcome.done():
+            goal.outcome.set_result(outcome)
 
     def poll(self):
         """Cancel requests, from the control loop and the timer: stop at once."""
@@ -72,13 +81,14 @@ class FollowPathServer:
         if tr is not None and tr.goal is not None and tr.goal.is_cancel_requested:
             self.node.get_logger().info('follow_path: cancelled: stopping')
             self.node.stop('cancelled', ('canceled', 0, 'cancelled'))
-        for handle in [h for h in self.running if h.is_cancel_requested]:
-            self.finish(handle, ('canceled', 0, 'cancelled'))
+        for goal in [g for g in self.running.values() if g.handle.is_cancel_requested]:
+            self.finish(goal.handle, ('canceled', 0, 'cancelled'))
 
     def on_timer(self):
         self.poll()
         node, tr = self.node, self.node.tracking
-        if tr is None or tr.goal is None or tr.goal not in self.running:
+        goal = None if tr is None or tr.goal is None else self.running.get(key(tr.goal))
+        if goal is None:
             return
         pose = node.robot_pose(tr.frame)
         if pose is None:
@@ -88,11 +98,10 @@ class FollowPathServer:
         feedback.distance_to_goal = float(remaining)
         feedback.speed = float(node.speed[0])
         tr.goal.publish_feedback(feedback)
-        best, since = self.progress[tr.goal]
         now = time.monotonic()
-        if remaining < best - node.p['min_progress_m']:
-            self.progress[tr.goal] = (remaining, now)
-        elif now - since > node.p['progress_timeout_s']:
+        if remaining < goal.best_m - node.p['min_progress_m']:
+            goal.best_m, goal.since = remaining, now
+        elif now - goal.since > node.p['progress_timeout_s']:
             node.stop('no progress', ('aborted', 'FAILED_TO_MAKE_PROGRESS',
                                       f"{remaining:.2f} m to go and no {node.p['min_progress_m']:g} m "
                                       f"of progress in {node.p['progress_timeout_s']:g} s"))

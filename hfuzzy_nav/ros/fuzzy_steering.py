@@ -23,7 +23,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry, Path
-from rclpy.qos_event import SubscriptionEventCallbacks
+from rclpy.event_handler import SubscriptionEventCallbacks
 
 from hfuzzy_nav.core.command_limits import CommandLimiter
 from hfuzzy_nav.core.frames import compose
