@@ -19,8 +19,9 @@ class Encoders:
     """Publishes joint_states at 100 Hz from a thread: wheels turning at a
     constant speed, so the controller has a measured velocity."""
 
-    def __init__(self, probe, wheel_radps=2.0):
-        self.pub = probe.publisher(JointState, 'joint_states')
+    def __init__(self, probe, wheel_radps=2.0, period_s=0.01, qos=None):
+        self.pub = probe.publisher(JointState, 'joint_states', qos)
+        self.period_s = period_s
         self.clock = probe.node.get_clock()
         self.rate = wheel_radps
         self.running = True
@@ -37,7 +38,7 @@ class Encoders:
             msg.position = [self.rate * t, self.rate * t]
             msg.velocity = [self.rate, self.rate]
             self.pub.publish(msg)
-            time.sleep(0.01)
+            time.sleep(self.period_s)
 
     def stop(self):
         self.running = False

@@ -309,6 +309,84 @@ def plan(args, scenario):
     return out
 
 
+@dataclass(frozen=True)
+class RobotArgs:
+    """What runs the controller on a real base (launch/robot.launch.py): the
+    robot's geometry, bus and joint names are required (no silent default
+    to the paper's robot); the rest has the drop-in defaults of a Jazzy
+    stack (TwistStamped commands, volts out)."""
+    wheel_radius_m: str
+    half_track_m: str
+    supply_voltage_V: str
+    left_joint: str
+    right_joint: str
+    controller_preset: str = 'paper'
+    namespace: str = ''
+    params_file: str = ''            # '' = none: the schema's defaults (cautious limits)
+    cmd_vel_stamped: str = 'true'
+    output: str = 'volts'
+    managed: str = 'false'
+    use_sim_time: str = 'false'
+
+
+ROBOT_ARG_PARAMS = {
+    'wheel_radius_m': ROBOT_SCHEMA.by_name['wheel_radius_m'],
+    'half_track_m': ROBOT_SCHEMA.by_name['half_track_m'],
+    'supply_voltage_V': ROBOT_SCHEMA.by_name['supply_voltage_V'],
+    'left_joint': JOINT_NAMES[0], 'right_joint': JOINT_NAMES[1],
+    'controller_preset': CONTROLLER_PRESET, 'cmd_vel_stamped': CMD_VEL_STAMPED, 'managed': MANAGED,
+}
+
+
+def _robot_value(name, raw):
+    if name == 'output':
+        return BY_NAME['velocity_controller'].schema.by_name['output'].check(raw, 'launch argument', name)
+    if name == 'use_sim_time':
+        param = Param('use_sim_time', 'bool', '', '', default=False)
+        return param.check(_bool(raw, name), 'launch argument', name)
+    param = ROBOT_ARG_PARAMS[name]
+    value = raw
+    if param.kind == 'double':
+        try:
+            value = float(raw)
+        except ValueError:
+            raise ConfigError('launch argument', name, f'{raw!r} is not a number') from None
+    elif param.kind == 'bool':
+        value = _bool(raw, name)
+    elif not str(raw).strip():
+        raise ConfigError('launch argument', name, 'must not be empty')
+    return param.check(value, 'launch argument', name)
+
+
+def _bool(raw, name):
+    text = str(raw).strip().lower()
+    if text not in ('true', 'false'):
+        raise ConfigError('launch argument', name, f'{raw!r}: use true or false')
+    return text == 'true'
+
+
+def plan_robot(args):
+    """The LaunchedNodes that drive a real base: odometry, fuzzy_steering and
+    velocity_controller; no simulator, no path publisher. Each argument is
+    checked against its parameter (ConfigError naming it)."""
+    v = {f.name: _robot_value(f.name, getattr(args, f.name)) for f in fields(RobotArgs)
+         if f.name not in ('namespace', 'params_file')}
+    ns = normalise_namespace(args.namespace)
+    files = (args.params_file,) if args.params_file else ()
+    robot = {k: v[k] for k in ('wheel_radius_m', 'half_track_m')}
+    joints = {k: v[k] for k in ('left_joint', 'right_joint')}
+    common = {'use_sim_time': v['use_sim_time'], 'controller_preset': v['controller_preset']}
+    given = {
+        'odometry': dict(common, **robot, **joints),
+        'fuzzy_steering': dict(common, cmd_vel_stamped=v['cmd_vel_stamped'], managed=v['managed']),
+        'velocity_controller': dict(common, **robot, **joints, supply_voltage_V=v['supply_voltage_V'],
+                                    cmd_vel_stamped=v['cmd_vel_stamped'], output=v['output'],
+                                    managed=v['managed']),
+    }
+    return [LaunchedNode(BY_NAME[name].name, BY_NAME[name].module, BY_NAME[name].executable, ns,
+                         files, parameters) for name, parameters in given.items()]
+
+
 def every_parameter_name():
     """Every parameter some node of the graph declares, for spotting typos in a
     params file: node schemas, the robot description and the preset keys
