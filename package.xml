@@ -29,6 +29,7 @@
   <!-- mcap, mcap-ros2-support and rosbags (bags) come from pip: requirements.txt -->
 
   <test_depend>python3-pytest</test_depend>
+  <test_depend>action_msgs</test_depend>
   <!-- pyfuzzylite (the fuzzy oracle), simpful (the compute benchmark's baseline), colcon-core and colcon-ros (the colcon build test) come from pip: requirements-test.txt -->
 
   <export>

@@ -35,5 +35,7 @@ def test_steering_alone_follows_an_untimed_volatile_path_on_a_twist_stamped_base
     ys = [m.pose.pose.position.y for m in odom]
     errors = cross_track_m(points, xs, ys)
     assert errors.max() <= 0.05, f'cross-track error up to {errors.max():.3f} m'
+    print(f'\nstand-in base: cross-track max {errors.max() * 1e3:.1f} mm, '
+          f'{np.hypot(xs[-1] - end[0], ys[-1] - end[1]) * 1e3:.0f} mm from the end')
     assert max(m.twist.twist.linear.x for m in odom) <= 0.5 + 1e-6
     assert np.hypot(xs[-1] - end[0], ys[-1] - end[1]) <= 0.1     # stopped at the end

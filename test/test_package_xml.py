@@ -32,7 +32,7 @@ ROS_PACKAGES = {
     'rclpy', 'rcl_interfaces', 'ament_index_python', 'launch', 'launch_ros',
     'builtin_interfaces', 'geometry_msgs', 'nav_msgs', 'sensor_msgs', 'std_msgs',
     'rosgraph_msgs', 'diagnostic_msgs', 'lifecycle_msgs', 'action_msgs', 'tf2_msgs',
-    'nav2_msgs', 'unique_identifier_msgs', 'visualization_msgs', 'tf2_ros',
+    'nav2_msgs', 'unique_identifier_msgs', 'visualization_msgs', 'tf2_ros', 'service_msgs',
 }
 # Python libraries with a rosdep key (rosdistro's rosdep/python.yaml).
 ROSDEP_KEYS = {
@@ -66,10 +66,7 @@ OPTIONAL_RUNTIME = {
 }
 # Dependencies nothing imports, each with why it is declared anyway. An entry
 # that becomes imported fails test_the_allowances_are_still_needed: remove it.
-UNIMPORTED_DEPENDS = {
-    # Pending: being added with the nav2 FollowPath action interface.
-    'nav2_msgs': 'pending import (FollowPath action)',
-}
+UNIMPORTED_DEPENDS = {}
 
 # REP 149 (format 3): the elements a <package> may contain.
 FORMAT3_ELEMENTS = {
