@@ -29,8 +29,9 @@ from hfuzzy_nav.core.command_limits import CommandLimiter
 from hfuzzy_nav.core.frames import compose
 from hfuzzy_nav.core.path_timing import SpeedLimits, is_untimed, timed_reference
 from hfuzzy_nav.ros.common import HfuzzyNode, run, within
-from hfuzzy_nav.ros.conversions import (MAX_COORDINATE_M, path_arrays, planar_pose, s_to_stamp,
-                                        stamp_to_s, timed_path_to_reference)
+from hfuzzy_nav.ros.conversions import (MAX_COORDINATE_M, path_arrays, planar_pose,
+                                        reference_to_path, s_to_stamp, stamp_to_s,
+                                        timed_path_to_reference)
 from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.parameters import accept
 from hfuzzy_nav.ros.preset_parameters import PresetParameters
@@ -87,6 +88,9 @@ class FuzzySteeringNode(HfuzzyNode):
             self.pub = self.create_publisher(TwistStamped, 'cmd_vel', CONTROL_QOS)
         else:
             self.pub = self.create_publisher(Twist, 'cmd_vel', CONTROL_QOS)
+        # The path as followed, timed (an untimed one with its time law): what
+        # a bag needs to compare the run against.
+        self.followed_pub = self.create_publisher(Path, 'followed_path', LATCHED_QOS)
         quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
         self.create_subscription(Path, 'reference_path', lambda m: self.on_path(m, 'latched'),
                                  LATCHED_QOS, event_callbacks=quiet)   # volatile publishers: the other one
@@ -155,8 +159,8 @@ class FuzzySteeringNode(HfuzzyNode):
 
     def follow(self, msg, goal=None):
         """Start following `msg`; ValueError with the reason when it cannot be."""
-        if self.p['mode'] != 'position':
-            raise ValueError("mode is 'velocity': paths are followed in mode 'position'")
+        if goal is not None and self.p['mode'] != 'position':
+            raise ValueError("mode is 'velocity': goals are followed in mode 'position'")
         frame = msg.header.frame_id.lstrip('/')
         if frame not in (self.p['frame_id'], self.p['map_frame_id']):
             raise ValueError(f"frame {frame!r} is neither the odometry frame {self.p['frame_id']!r} "
@@ -182,6 +186,7 @@ class FuzzySteeringNode(HfuzzyNode):
         self.zeros_left = 0
         if was_idle:
             self.limiter.reset(*self.speed)   # ramp from what the robot does now
+        self.followed_pub.publish(reference_to_path(reference, start_s, frame))
         self.get_logger().info(f"tracking {'an untimed' if untimed else 'a'} path of "
                                f'{len(msg.poses)} poses in {frame!r} over '
                                f'{reference.end_time_s:.1f} s')

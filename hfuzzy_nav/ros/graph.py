@@ -20,7 +20,7 @@ MODES = ('position', 'velocity')
 OVERLOAD_RATIO = 0.9   # achieved below this share of the requested real-time factor: behind
 PARENT_PID_ENV = 'HFUZZY_NAV_PARENT_PID'   # set by a launcher: its nodes stop when it is gone
 GRAPH_TOPICS = ['joint_states', 'ground_truth/odom', 'odom', 'cmd_vel', 'cmd_vel_in',
-                'wheel_voltages', 'reference_path', '/clock', '/tf', '/diagnostics']
+                'wheel_voltages', 'reference_path', 'followed_path', '/clock', '/tf', '/diagnostics']
 JOINT_NAMES = (
     Param('left_joint', 'string', '', 'JointState name of the left wheel',
           default='left_wheel_joint', read_only=True),

@@ -40,9 +40,12 @@ def _find(reader, name):
 def load_run(bag, strict=False):
     """The run in `bag`; damaged chunks are skipped with a warning (or refused, `strict`)."""
     reader = BagReader(bag, strict=strict, warn=warn_stderr)
-    path_topic = _find(reader, 'reference_path')
+    # fuzzy_steering's followed_path is the path as it followed it, timed (an
+    # untimed path from a planner with its time law); else the path as sent.
+    path_topic = _find(reader, 'followed_path') or _find(reader, 'reference_path')
     if path_topic is None:
-        raise BagError(f'{bag}: no reference_path topic: nothing to compare against')
+        raise BagError(f'{bag}: no followed_path or reference_path topic: nothing to compare '
+                       'against')
     reference = start = None
     for m in reader.messages([path_topic]):
         msg = decode(m)  # rosbags' Path has the attributes path_to_reference reads
@@ -52,7 +55,7 @@ def load_run(bag, strict=False):
             except ValueError as exc:
                 raise BagError(f'{bag}: reference path unusable: {exc}') from None
     if reference is None:
-        raise BagError(f'{bag}: reference_path holds no poses')
+        raise BagError(f'{bag}: {path_topic} holds no poses')
     truth_topic = _find(reader, 'ground_truth/odom') or _find(reader, 'odom')
     if truth_topic is None:
         raise BagError(f'{bag}: neither ground_truth/odom nor odom recorded')
@@ -65,7 +68,8 @@ def load_run(bag, strict=False):
     for m in reader.messages([t for t in (cmd_topic, volt_topic) if t]):
         msg = decode(m)
         if m.topic == cmd_topic:
-            cmd_rows.append((m.log_time_ns * 1e-9, msg.linear.x, msg.angular.z))
+            twist = getattr(msg, 'twist', msg)     # Twist or TwistStamped
+            cmd_rows.append((m.log_time_ns * 1e-9, twist.linear.x, twist.angular.z))
         elif len(msg.data) == 2:
             volt_rows.append((m.log_time_ns * 1e-9, msg.data[0], msg.data[1]))
     for rows in (truth, odom):
