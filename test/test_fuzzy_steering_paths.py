@@ -107,3 +107,51 @@ def test_velocity_mode_commands_are_limited_too(probe, procs):
     assert max(v) == pytest.approx(0.5)
     assert min(c.angular.z for c in cmds) == pytest.approx(-1.0)
     assert all(b - a <= 0.01 + 1e-9 for a, b in zip(v, v[1:]))
+
+
+def test_the_followed_path_is_published_timed(probe, procs):
+    from hfuzzy_nav.ros.conversions import stamp_to_s
+    from hfuzzy_nav.ros.qos import LATCHED_QOS
+    cmds, odom, path = start(probe, procs)
+    followed = probe.subscribe(Path, 'followed_path', LATCHED_QOS)
+    try:
+        path.publish(untimed_path(line(1.0, 0.0)))
+        probe.spin_until(lambda: followed, 10.0, 'followed_path')
+    finally:
+        odom.stop()
+    stamps = [stamp_to_s(p.header.stamp) for p in followed[-1].poses]
+    assert all(b > a for a, b in zip(stamps, stamps[1:]))           # timed now
+    # 2.95 m: ramps of 0.5 s (1 m/s^2 to 0.5 m/s), 2.7 m at 0.5 m/s between
+    assert stamps[-1] - stamps[0] == pytest.approx(0.5 + 5.4 + 0.5, abs=0.05)
+    assert followed[-1].poses[-1].pose.position.x == pytest.approx(2.95, abs=1e-6)
+
+
+def test_managed_steering_waits_for_activation_and_deactivating_sends_zero(probe, procs):
+    from lifecycle_msgs.msg import Transition
+    from lifecycle_msgs.srv import ChangeState
+    cmds, odom, path = start(probe, procs, '-p', 'managed:=true')
+    change = probe.node.create_client(ChangeState, 'fuzzy_steering/change_state')
+
+    def transition(tid):
+        assert change.wait_for_service(timeout_sec=10.0)
+        future = change.call_async(ChangeState.Request(transition=Transition(id=tid)))
+        probe.spin_until(future.done, 10.0, 'the transition')
+        assert future.result().success
+
+    try:
+        path.publish(untimed_path(line(1.0, 0.0)))
+        probe.spin_for(0.5)
+        assert not any(c.linear.x for c in cmds)                      # not active: nothing driven
+        transition(Transition.TRANSITION_CONFIGURE)
+        transition(Transition.TRANSITION_ACTIVATE)
+        path.publish(untimed_path(line(1.0, 0.0)))   # a path sent while inactive is dropped
+        probe.spin_until(lambda: cmds and cmds[-1].linear.x > 0.05, 10.0, 'commands once active')
+        transition(Transition.TRANSITION_DEACTIVATE)
+        probe.spin_for(0.3)
+        assert cmds[-1].linear.x == 0.0 and cmds[-1].angular.z == 0.0
+        count = len(cmds)
+        probe.spin_for(0.5)
+        assert len(cmds) <= count + 5           # the stop's few zeros, then silent
+        assert all(c.linear.x == 0.0 for c in cmds[count:])
+    finally:
+        odom.stop()

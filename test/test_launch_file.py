@@ -105,7 +105,8 @@ def test_namespace_and_recording_reach_both_launchers_alike(launch_file, tmp_pat
     theirs = launch_file(**as_strings(args))
     assert 'recorder' in ours and set(theirs) == set(ours)
     for name, (ns, files, params, remaps) in ours.items():
-        assert ns == '/robot1' and remaps == [('/clock', '/robot1/clock')]
+        assert ns == '/robot1' and remaps == [('/clock', '/robot1/clock'), ('/tf', '/robot1/tf'),
+                                            ('/tf_static', '/robot1/tf_static')]
         assert theirs[name]['parameters'] == [*files, params]
         assert theirs[name]['remappings'] == remaps
 

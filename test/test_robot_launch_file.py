@@ -94,3 +94,11 @@ def test_the_planned_nodes_drive_a_base(probe, procs, tmp_path):
     probe.spin_until(lambda: truth[-1].pose.pose.position.x > 0.8, 30.0, 'the base to drive 0.8 m')
     assert max(abs(m.pose.pose.position.y) for m in truth) < 0.05
     assert all(math.isfinite(m.pose.pose.position.x) for m in truth)
+
+
+def test_a_namespace_takes_the_tf_tree_along(robot_launch):
+    defaults = {n: kw['default_value'] for n, kw in robot_launch.arguments.items() if 'default_value' in kw}
+    nodes = robot_launch(**{**defaults, **GEOMETRY, 'namespace': 'robot2'})
+    for kw in nodes.values():
+        assert kw['namespace'] == '/robot2'
+        assert kw['remappings'] == [('/tf', '/robot2/tf'), ('/tf_static', '/robot2/tf_static')]

@@ -20,6 +20,7 @@ loop runs at the encoders' pace, and stops commanding when odometry stops
 import math
 import time
 
+import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry, Path
@@ -51,17 +52,14 @@ class Tracking:
         self.untimed, self.goal = untimed, goal
         gx, gy, _, _ = reference.path_points()
         self.points = (gx, gy)
-        seg = [0.0] + [math.hypot(gx[i + 1] - gx[i], gy[i + 1] - gy[i]) for i in range(len(gx) - 1)]
-        total, self.remaining = sum(seg), []
-        for d in seg:
-            total -= d
-            self.remaining.append(max(total, 0.0))
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(gx), np.diff(gy)))])
+        self.remaining = along[-1] - along      # arc length left from each point
 
     def distance_to_goal(self, x, y):
         """Arc length left from the path point nearest (x, y)."""
         gx, gy = self.points
         i = int(((gx - x) ** 2 + (gy - y) ** 2).argmin())
-        return self.remaining[i]
+        return float(self.remaining[i])
 
     def end_xy(self):
         return float(self.reference.x[-1]), float(self.reference.y[-1])
@@ -147,6 +145,9 @@ class FuzzySteeringNode(HfuzzyNode):
             if self.tracking is not None and self.tracking.goal is None:
                 self.get_logger().info('reference path cancelled')
                 self.stop('cancelled')
+            return
+        if not self.active:
+            self.drop('reference_path', 'not active (managed: configure and activate first)')
             return
         if self.tracking is not None and self.tracking.goal is not None:
             self.drop('reference_path', 'a follow_path goal is running: cancel it first')

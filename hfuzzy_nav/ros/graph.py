@@ -280,7 +280,7 @@ def plan(args, scenario):
     """The LaunchedNodes of one run of `scenario` (a loaded core.scenarios.Scenario)."""
     ns = normalise_namespace(args.namespace)
     params_file = args.params_file or str(default_params_file())
-    remaps = (('/clock', f'{ns}/clock'),) if ns else ()   # several simulated robots, one domain
+    remaps = _namespaced(ns, '/clock', '/tf', '/tf_static')   # several simulated robots, one domain
     x0, y0, th0 = (float(v) for v in scenario.initial_pose)
     pose = {'initial_x_m': x0, 'initial_y_m': y0, 'initial_theta_rad': th0}
     given = {
@@ -383,8 +383,13 @@ def plan_robot(args):
                                     cmd_vel_stamped=v['cmd_vel_stamped'], output=v['output'],
                                     managed=v['managed']),
     }
+    remaps = _namespaced(ns, '/tf', '/tf_static')   # a robot's TF tree in its namespace (Nav2's way)
     return [LaunchedNode(BY_NAME[name].name, BY_NAME[name].module, BY_NAME[name].executable, ns,
-                         files, parameters) for name, parameters in given.items()]
+                         files, parameters, remaps) for name, parameters in given.items()]
+
+
+def _namespaced(ns, *topics):
+    return tuple((t, f'{ns}{t}') for t in topics) if ns else ()
 
 
 def every_parameter_name():
