@@ -17,6 +17,7 @@ from launch.substitutions import LaunchConfiguration
 from launch_ros.actions import Node
 
 from hfuzzy_nav.ros import graph
+from hfuzzy_nav.ros.launch_nodes import launch_nodes
 
 DESCRIPTIONS = {
     'wheel_radius_m': 'driving wheel radius [m] (required)',
@@ -37,13 +38,7 @@ DESCRIPTIONS = {
 
 def launch_setup(context):
     values = {f.name: LaunchConfiguration(f.name).perform(context) for f in fields(graph.RobotArgs)}
-    nodes = []
-    for n in graph.plan_robot(graph.RobotArgs(**values)):
-        nodes.append(Node(package=graph.PACKAGE, executable=n.executable, name=n.name,
-                          namespace=n.namespace, output='screen',
-                          parameters=[*n.params_files, dict(n.parameters)],
-                          remappings=list(n.remaps)))
-    return nodes
+    return launch_nodes(Node, graph.plan_robot(graph.RobotArgs(**values)))
 
 
 def generate_launch_description():

@@ -12,6 +12,7 @@ from launch_ros.actions import Node
 
 from hfuzzy_nav.core.scenarios import load_scenario
 from hfuzzy_nav.ros import graph
+from hfuzzy_nav.ros.launch_nodes import launch_nodes
 
 DESCRIPTIONS = {
     'scenario': 'built-in scenario name or path to a scenario .yaml',
@@ -28,13 +29,7 @@ DESCRIPTIONS = {
 def launch_setup(context):
     values = {f.name: LaunchConfiguration(f.name).perform(context) for f in fields(graph.GraphArgs)}
     args = graph.GraphArgs.from_strings(values)
-    nodes = []
-    for n in graph.plan(args, load_scenario(args.scenario)):
-        nodes.append(Node(package=graph.PACKAGE, executable=n.executable, name=n.name,
-                          namespace=n.namespace, output='screen',
-                          parameters=[*n.params_files, dict(n.parameters)],
-                          remappings=list(n.remaps)))
-    return nodes
+    return launch_nodes(Node, graph.plan(args, load_scenario(args.scenario)))
 
 
 def generate_launch_description():

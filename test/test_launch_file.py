@@ -41,22 +41,32 @@ def stand_ins():
     return mods
 
 
-@pytest.fixture
-def launch_file(monkeypatch):
+def load_launch_file(monkeypatch, filename):
+    """(declared arguments {name: DeclareLaunchArgument kwargs}, nodes(**values))
+    of launch/<filename>, loaded with the stand-ins; nodes() runs its
+    OpaqueFunction with the declared defaults and `values`."""
     for name, module in stand_ins().items():
         monkeypatch.setitem(sys.modules, name, module)
-    spec = importlib.util.spec_from_file_location('sim_launch', ROOT / 'launch' / 'sim.launch.py')
+    spec = importlib.util.spec_from_file_location(filename.split('.')[0] + '_launch',
+                                                  ROOT / 'launch' / filename)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     description = module.generate_launch_description()
-    declared = {a.args[0]: a.kwargs['default_value'] for a in description.args[0]
-                if a.args and isinstance(a.args[0], str)}
+    arguments = {a.args[0]: a.kwargs for a in description.args[0]
+                 if a.args and isinstance(a.args[0], str)}
     opaque = next(a for a in description.args[0] if 'function' in a.kwargs)
+    defaults = {name: kw['default_value'] for name, kw in arguments.items() if 'default_value' in kw}
 
     def nodes(**values):
-        context = types.SimpleNamespace(launch_configurations=dict(declared, **values))
+        context = types.SimpleNamespace(launch_configurations=dict(defaults, **values))
         return {n.kwargs['name']: n.kwargs for n in opaque.kwargs['function'](context)}
-    nodes.declared = declared
+    return arguments, nodes
+
+
+@pytest.fixture
+def launch_file(monkeypatch):
+    arguments, nodes = load_launch_file(monkeypatch, 'sim.launch.py')
+    nodes.declared = {name: kw['default_value'] for name, kw in arguments.items()}
     return nodes
 
 

@@ -1,10 +1,7 @@
 """launch/robot.launch.py: the controller on a real base. Loaded with the
 stand-ins of test_launch_file.py; its geometry and joints are required, each
 argument is checked, and the three nodes it plans drive a base over DDS."""
-import importlib.util
 import math
-import sys
-import types
 
 import pytest
 from nav_msgs.msg import Odometry, Path
@@ -15,7 +12,7 @@ from hfuzzy_nav.ros.qos import PATH_QOS
 from hfuzzy_nav.tools.launcher import command_line, write_run_params
 from ros_harness import ROOT, NodeProc
 from sim_plant.robot import load_robot
-from test_launch_file import stand_ins
+from test_launch_file import load_launch_file
 from untimed_paths import untimed_path
 
 GEOMETRY = {'wheel_radius_m': '0.05', 'half_track_m': '0.15', 'supply_voltage_V': '12.0',
@@ -24,19 +21,8 @@ GEOMETRY = {'wheel_radius_m': '0.05', 'half_track_m': '0.15', 'supply_voltage_V'
 
 @pytest.fixture
 def robot_launch(monkeypatch):
-    for name, module in stand_ins().items():
-        monkeypatch.setitem(sys.modules, name, module)
-    spec = importlib.util.spec_from_file_location('robot_launch', ROOT / 'launch' / 'robot.launch.py')
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    description = module.generate_launch_description()
-    arguments = [a for a in description.args[0] if a.args and isinstance(a.args[0], str)]
-    opaque = next(a for a in description.args[0] if 'function' in a.kwargs)
-
-    def nodes(**values):
-        context = types.SimpleNamespace(launch_configurations=values)
-        return {n.kwargs['name']: n.kwargs for n in opaque.kwargs['function'](context)}
-    nodes.arguments = {a.args[0]: a.kwargs for a in arguments}
+    arguments, nodes = load_launch_file(monkeypatch, 'robot.launch.py')
+    nodes.arguments = arguments
     return nodes
 
 
@@ -47,8 +33,7 @@ def test_geometry_and_joints_are_required_arguments(robot_launch):
 
 
 def test_it_runs_the_three_controller_nodes_with_the_robot_given(robot_launch):
-    defaults = {n: kw['default_value'] for n, kw in robot_launch.arguments.items() if 'default_value' in kw}
-    nodes = robot_launch(**defaults, **GEOMETRY)
+    nodes = robot_launch(**GEOMETRY)
     assert set(nodes) == {'odometry', 'fuzzy_steering', 'velocity_controller'}
     vc = nodes['velocity_controller']['parameters'][-1]
     assert vc['wheel_radius_m'] == 0.05 and vc['half_track_m'] == 0.15 and vc['supply_voltage_V'] == 12.0
@@ -66,9 +51,8 @@ def test_it_runs_the_three_controller_nodes_with_the_robot_given(robot_launch):
     ('left_joint', ' ', 'empty'), ('output', 'amps', 'output'), ('managed', 'yes', 'true or false'),
 ])
 def test_bad_arguments_are_refused_by_name(robot_launch, key, value, reason):
-    defaults = {n: kw['default_value'] for n, kw in robot_launch.arguments.items() if 'default_value' in kw}
     with pytest.raises(ConfigError, match=reason):
-        robot_launch(**{**defaults, **GEOMETRY, key: value})
+        robot_launch(**{**GEOMETRY, key: value})
 
 
 def test_the_planned_nodes_drive_a_base(probe, procs, tmp_path):
@@ -97,8 +81,7 @@ def test_the_planned_nodes_drive_a_base(probe, procs, tmp_path):
 
 
 def test_a_namespace_takes_the_tf_tree_along(robot_launch):
-    defaults = {n: kw['default_value'] for n, kw in robot_launch.arguments.items() if 'default_value' in kw}
-    nodes = robot_launch(**{**defaults, **GEOMETRY, 'namespace': 'robot2'})
+    nodes = robot_launch(**{**GEOMETRY, 'namespace': 'robot2'})
     for kw in nodes.values():
         assert kw['namespace'] == '/robot2'
         assert kw['remappings'] == [('/tf', '/robot2/tf'), ('/tf_static', '/robot2/tf_static')]
