@@ -16,7 +16,7 @@ from hfuzzy_nav.core.schema import Param, Schema, unflatten
 from hfuzzy_nav.core.steering import FuzzySteering
 from hfuzzy_nav.core.velocity_control import VelocityController, VelocityLoop
 
-BUILTIN_PRESETS = ('paper', 'enhanced', 'kanayama', 'pure_pursuit')
+BUILTIN_PRESETS = ('paper', 'paper_fitted', 'enhanced', 'kanayama', 'pure_pursuit')
 STEERING_ALGORITHMS = ('fuzzy', 'kanayama', 'pure_pursuit')
 VELOCITY_LOOP_TYPES = ('fuzzy', 'pi')
 PRESET_SECTIONS = ('odometry', 'steering', 'velocity_loops')
