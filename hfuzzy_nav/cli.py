@@ -63,6 +63,15 @@ def cmd_bench(args):
         bench.control_command(args.out)
     elif args.bench_command == 'faults':
         bench.faults_command(args.out)
+    elif args.bench_command == 'sensitivity':
+        from hfuzzy_nav.tools.sensitivity import sensitivity_command
+        sensitivity_command(args.controller, args.out, json_path=args.json)
+    elif args.bench_command == 'ablation':
+        from hfuzzy_nav.tools.ablation import ablation_command
+        ablation_command(args.out, json_path=args.json)
+    elif args.bench_command == 'calibrate':
+        from hfuzzy_nav.tools.calibration import calibrate_command
+        calibrate_command(args.out, write_preset=args.write_preset)
     else:
         bench.compute_command(args.out, json_path=args.json, graph=not args.no_graph,
                               graph_duration_s=args.graph_duration)
@@ -153,6 +162,20 @@ def build_parser():
     q = bench_sub.add_parser('faults', help='the fault campaign: dead nodes, a killed launcher, '
                              'hostile inputs (about 2 minutes)')
     q.add_argument('--out', default='bench', help='directory for faults.md/.json')
+    q = bench_sub.add_parser('sensitivity', help='every headline figure against every value the '
+                             'paper leaves open, each moved -20 %% and +20 %% alone')
+    q.add_argument('--controller', default='paper', help='paper, enhanced or a preset .yaml')
+    q.add_argument('--out', default='bench', help='directory for sensitivity.md/.json/.png')
+    q.add_argument('--json', help='write the JSON here instead')
+    q = bench_sub.add_parser('ablation', help="enhanced's additions each added to paper and "
+                             'removed from enhanced, on every scenario and perturbation')
+    q.add_argument('--out', default='bench', help='directory for ablation.md/.json/.png')
+    q.add_argument('--json', help='write the JSON here instead')
+    q = bench_sub.add_parser('calibrate', help='the fit of paper_fitted to Fig. 8 (S-curve only) '
+                             'on its declared grid')
+    q.add_argument('--out', default='bench', help='directory for calibration.md/.json')
+    q.add_argument('--write-preset', action='store_true',
+                   help='write config/controllers/paper_fitted.yaml from the result')
     p.set_defaults(func=cmd_bench)
 
     p = sub.add_parser('params', help="check (or --write) the README's parameter tables "
