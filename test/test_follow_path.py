@@ -113,3 +113,25 @@ def test_bad_paths_get_invalid_path(probe, graph, poses):
     outcome = result_of(probe, send(probe, client, untimed_path(poses)), 5.0)
     assert outcome.status == GoalStatus.STATUS_ABORTED
     assert outcome.result.error_code == FollowPath.Result.INVALID_PATH
+
+
+def test_a_refused_preempting_goal_stops_the_robot(probe, graph):
+    client, truth, volts = graph
+    first = send(probe, client, untimed_path([(0.05 * k, 0.0) for k in range(200)]))
+    probe.spin_until(lambda: truth[-1].twist.twist.linear.x > 0.2, 15.0, 'the robot driving')
+    second = send(probe, client, untimed_path([(1.0, 0.0)]))          # one pose: refused
+    assert result_of(probe, first, 5.0).status == GoalStatus.STATUS_ABORTED
+    outcome = result_of(probe, second, 5.0)
+    assert outcome.result.error_code == FollowPath.Result.INVALID_PATH
+    probe.spin_for(0.5)
+    assert all(data == [0.0, 0.0] for t, data in volts[-10:])        # nothing drives on
+
+
+def test_a_path_that_ends_at_the_robot_succeeds_at_once(probe, graph):
+    client, truth, _ = graph
+    p = truth[-1].pose.pose.position
+    start = time.monotonic()
+    handle = send(probe, client, untimed_path([(p.x - 0.01, p.y), (p.x, p.y)]))
+    outcome = result_of(probe, handle, 10.0)
+    assert outcome.status == GoalStatus.STATUS_SUCCEEDED, outcome.result.error_msg
+    assert time.monotonic() - start < 3.0

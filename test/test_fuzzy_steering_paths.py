@@ -91,22 +91,27 @@ def test_paths_in_other_frames_are_refused(probe, procs):
 
 
 def test_velocity_mode_commands_are_limited_too(probe, procs):
+    import time
     procs.append(NodeProc(MODULE, '-p', 'mode:=velocity', *LIMITS))
-    cmds = probe.subscribe(Twist, 'cmd_vel')
+    cmds = []     # (arrival time, v, w)
+    probe.node.create_subscription(Twist, 'cmd_vel', lambda m: cmds.append(
+        (time.monotonic(), m.linear.x, m.angular.z)), 100)
     cmd_in = probe.publisher(Twist, 'cmd_vel_in')
     probe.spin_until(lambda: cmd_in.get_subscription_count() > 0, 30.0, 'fuzzy_steering')
     probe.spin_for(0.5)
     msg = Twist()
     msg.linear.x, msg.angular.z = 2.0, -3.0       # beyond both limits
-    for _ in range(80):
+    for _ in range(100):
         cmd_in.publish(msg)
         probe.spin_for(0.01)
-    probe.spin_until(lambda: len(cmds) > 60, 5.0, 'relayed commands')
-    v = [c.linear.x for c in cmds]
-    assert v[0] == pytest.approx(0.01)           # 1 m/s^2 over a 10 ms sample
-    assert max(v) == pytest.approx(0.5)
-    assert min(c.angular.z for c in cmds) == pytest.approx(-1.0)
-    assert all(b - a <= 0.01 + 1e-9 for a, b in zip(v, v[1:]))
+    probe.spin_until(lambda: len(cmds) > 80, 5.0, 'relayed commands')
+    t0, v0, _ = cmds[0]
+    assert v0 == pytest.approx(0.01)             # the first: 1 m/s^2 over one 10 ms sample
+    assert max(v for _, v, _ in cmds) == pytest.approx(0.5)
+    assert min(w for _, _, w in cmds) == pytest.approx(-1.0)
+    # the ramp follows the measured interval: never faster than 1 m/s^2 (10 ms of slack)
+    assert all(v <= v0 + 1.0 * (t - t0 + 0.01) + 1e-9 for t, v, _ in cmds)
+    assert any(v > 0.3 for _, v, _ in cmds)
 
 
 def test_the_followed_path_is_published_timed(probe, procs):
@@ -155,3 +160,66 @@ def test_managed_steering_waits_for_activation_and_deactivating_sends_zero(probe
         assert all(c.linear.x == 0.0 for c in cmds[count:])
     finally:
         odom.stop()
+
+
+def test_a_stale_map_to_odom_stops_map_paths(probe, procs):
+    cmds, odom, path = start(probe, procs, '-p', 'transform_timeout_s:=0.5')
+    tf = probe.publisher(TFMessage, '/tf', TF_QOS)
+    try:
+        probe.spin_until(lambda: tf.get_subscription_count() > 0, 10.0, '/tf subscriber')
+        now = probe.node.get_clock().now().nanoseconds * 1e-9
+        from hfuzzy_nav.ros.conversions import s_to_stamp
+        for _ in range(3):     # a transform 5 s old: stale against the odometry's stamps
+            tf.publish(TFMessage(transforms=[transform_stamped(s_to_stamp(now - 5.0), 'map', 'odom',
+                                                               0.0, 0.0, 0.0)]))
+            probe.spin_for(0.05)
+        path.publish(untimed_path(line(1.0, 0.0), frame='map'))
+        probe.spin_for(0.8)
+        assert not cmds                                              # refused
+        for _ in range(10):    # fresh now: followed, then it goes stale and the robot stops
+            tf.publish(TFMessage(transforms=[transform_stamped(probe.node.get_clock().now().to_msg(),
+                                                               'map', 'odom', 0.0, 0.0, 0.0)]))
+            probe.spin_for(0.02)
+        path.publish(untimed_path(line(1.0, 0.0), frame='map'))
+        probe.spin_until(lambda: any(c.linear.x > 0.05 for c in cmds), 10.0, 'commands')
+        probe.spin_for(1.5)
+        assert cmds[-1].linear.x == 0.0 and cmds[-1].angular.z == 0.0
+    finally:
+        odom.stop()
+
+
+def test_a_timed_goal_without_odometry_fails_instead_of_hanging(probe, procs):
+    from action_msgs.msg import GoalStatus
+    from nav2_msgs.action import FollowPath
+    from rclpy.action import ActionClient
+    from test_fuzzy_steering_node import straight_path
+    procs.append(NodeProc(MODULE, *LIMITS))
+    client = ActionClient(probe.node, FollowPath, 'follow_path')
+    probe.spin_until(client.server_is_ready, 30.0, 'the follow_path server')
+    now = probe.node.get_clock().now().nanoseconds * 1e-9
+    future = client.send_goal_async(FollowPath.Goal(path=straight_path(now + 1.0, length=2.0)))
+    probe.spin_until(future.done, 10.0, 'the goal response')
+    result = future.result().get_result_async()
+    probe.spin_until(result.done, 10.0, 'a result')
+    assert result.result().status == GoalStatus.STATUS_ABORTED
+    assert result.result().result.error_code == FollowPath.Result.FAILED_TO_MAKE_PROGRESS
+    client.destroy()
+
+
+def test_a_lower_speed_limit_retimes_the_rest_of_an_untimed_path(probe, procs):
+    from hfuzzy_nav.ros.conversions import stamp_to_s
+    from hfuzzy_nav.ros.qos import LATCHED_QOS
+    cmds, odom, path = start(probe, procs)
+    followed = probe.subscribe(Path, 'followed_path', LATCHED_QOS)
+    try:
+        path.publish(untimed_path(line(1.0, 0.0)))
+        probe.spin_until(lambda: followed, 10.0, 'followed_path')
+        first = followed[-1]
+        assert probe.set_parameters('fuzzy_steering', max_speed_mps=0.2)[0].successful
+        probe.spin_until(lambda: len(followed) >= 2, 10.0, 'the path timed again')
+    finally:
+        odom.stop()
+
+    def duration(p):
+        return stamp_to_s(p.poses[-1].header.stamp) - stamp_to_s(p.poses[0].header.stamp)
+    assert duration(followed[-1]) > 2.0 * duration(first)     # 2.95 m at 0.2 instead of 0.5 m/s

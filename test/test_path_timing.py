@@ -96,3 +96,27 @@ def test_limits_must_be_positive_and_finite(bad):
 
 def test_curvature_limit_is_the_speed_limit_on_straights():
     assert curvature_speed_limit([0.0, 2.0], LIMITS) == pytest.approx([0.5, math.sqrt(0.1)])
+
+
+def test_a_step_from_rest_to_rest_takes_the_accelerate_brake_time():
+    ref = timed_reference([0.0, 0.01], [0.0, 0.0], LIMITS)        # 1 cm, one resampled step
+    assert ref.end_time_s == pytest.approx(2.0 * math.sqrt(0.01 / 0.5))
+    x, y = straight()
+    at_end = timed_reference(x, y, LIMITS, robot_xy=(3.99, 0.0), robot_speed_mps=0.0)
+    assert at_end.end_time_s < 1.0                              # not 1e7 s: the goal is here
+
+
+def test_curves_respect_the_turn_rate_limit_too():
+    x, y = circle(0.1, math.pi)                                  # a 0.1 m U-turn
+    limits = SpeedLimits(0.5, 0.5, 1.0, max_rate_radps=2.0)
+    ref = timed_reference(x, y, limits)
+    assert np.abs(ref.w).max() <= 2.0 + 1e-9
+    assert np.abs(ref.w).max() > 1.8
+
+
+def test_long_paths_are_sampled_coarser_and_bounded():
+    from hfuzzy_nav.core.path_timing import MAX_SAMPLES
+    x = np.linspace(0.0, 5000.0, 3)
+    assert len(timed_reference(x, 0 * x, LIMITS).t) == MAX_SAMPLES + 1
+    with pytest.raises(ValueError, match='at most'):
+        timed_reference([0.0, 20000.0], [0.0, 0.0], LIMITS)

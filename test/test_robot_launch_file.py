@@ -49,6 +49,7 @@ def test_it_runs_the_three_controller_nodes_with_the_robot_given(robot_launch):
 @pytest.mark.parametrize('key, value, reason', [
     ('wheel_radius_m', '-0.05', 'wheel_radius_m'), ('wheel_radius_m', 'five', 'not a number'),
     ('left_joint', ' ', 'empty'), ('output', 'amps', 'output'), ('managed', 'yes', 'true or false'),
+    ('right_joint', 'wheel_l', 'also the left_joint'), ('controller_preset', 'nope', 'unknown controller'),
 ])
 def test_bad_arguments_are_refused_by_name(robot_launch, key, value, reason):
     with pytest.raises(ConfigError, match=reason):

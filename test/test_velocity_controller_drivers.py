@@ -98,3 +98,24 @@ def test_managed_it_waits_for_activation_and_deactivating_sends_0_V(probe, procs
         assert len(volts) == count                             # and silent after
     finally:
         enc.stop()
+
+
+def test_a_lifecycle_shutdown_stops_the_output(probe, procs):
+    procs.append(NodeProc(MODULE, '-p', 'managed:=true'))
+    volts = probe.subscribe(Float64MultiArray, 'wheel_voltages')
+    cmd = probe.publisher(Twist, 'cmd_vel')
+    change = probe.node.create_client(ChangeState, 'velocity_controller/change_state')
+    enc = Encoders(probe)
+    try:
+        assert transition(probe, change, Transition.TRANSITION_CONFIGURE)
+        assert transition(probe, change, Transition.TRANSITION_ACTIVATE)
+        send(probe, cmd, 0.5, seconds=0.5)
+        assert volts and volts[-1].data[0] > 1.0
+        assert transition(probe, change, Transition.TRANSITION_ACTIVE_SHUTDOWN)
+        probe.spin_for(0.2)
+        assert list(volts[-1].data) == [0.0, 0.0]
+        count = len(volts)
+        send(probe, cmd, 0.5, seconds=0.3)
+        assert len(volts) == count                   # finalized: silent
+    finally:
+        enc.stop()

@@ -21,9 +21,11 @@ class SteeringLaw(Protocol):
 class WheelVoltageController(Protocol):
     """Lower layer: desired and measured body velocities to saturated wheel
     voltages. Implemented by VelocityController (PFLC + PFAC) and
-    PIWheelController. `saturated` tells whether the last step clipped."""
+    PIWheelController. `saturated` tells whether the last step clipped;
+    `supply_V` is where it clips (a node may set it to the measured bus)."""
 
     saturated: bool
+    supply_V: float
 
     def step(self, v_d, w_d, v, w, dt_s=None):
         """(left_V, right_V) for one sample; dt_s the measured interval since

@@ -11,9 +11,11 @@ import numpy as np
 
 from hfuzzy_nav.core.reference import SampledReference
 
-SPACING_M = 0.02            # the path is resampled to this arc-length step
+SPACING_M = 0.02            # the path is resampled to this arc-length step (or coarser:)
+MAX_SAMPLES = 20_000        # a long path gets a coarser step: bounded work and a bounded followed path
 CURVATURE_WINDOW_M = 0.2    # curvature is the heading change over this much arc: grid paths are jagged
 MIN_LENGTH_M = 1e-3
+MAX_LENGTH_M = 10_000.0     # as scenario paths
 
 
 @dataclass(frozen=True)
@@ -21,11 +23,12 @@ class SpeedLimits:
     max_speed_mps: float
     max_accel_mps2: float
     max_lateral_accel_mps2: float
+    max_rate_radps: float = math.inf      # curves are also slowed so that v |k| stays below it
 
     def __post_init__(self):
-        for name in ('max_speed_mps', 'max_accel_mps2', 'max_lateral_accel_mps2'):
+        for name in ('max_speed_mps', 'max_accel_mps2', 'max_lateral_accel_mps2', 'max_rate_radps'):
             value = getattr(self, name)
-            if not (math.isfinite(value) and value > 0.0):
+            if not (value > 0.0 and (math.isfinite(value) or name == 'max_rate_radps')):
                 raise ValueError(f'{name} must be finite and > 0, got {value}')
 
 
@@ -43,6 +46,9 @@ def resample(xs, ys, spacing_m=SPACING_M):
     s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(x), np.diff(y)))])
     if s[-1] < MIN_LENGTH_M:
         raise ValueError(f'the path is {s[-1]:.2g} m long: nothing to follow')
+    if s[-1] > MAX_LENGTH_M:
+        raise ValueError(f'the path is {s[-1]:.0f} m long: at most {MAX_LENGTH_M:g} m')
+    spacing_m = max(spacing_m, s[-1] / MAX_SAMPLES)
     grid = np.linspace(0.0, s[-1], max(2, int(math.ceil(s[-1] / spacing_m)) + 1))
     return grid, np.interp(grid, s, x), np.interp(grid, s, y)
 
@@ -60,11 +66,11 @@ def headings_and_curvature(s, x, y, window_m=CURVATURE_WINDOW_M):
 
 
 def curvature_speed_limit(curvature_1pm, limits):
-    """The fastest speed at each point: max_speed, and sqrt(a_lat / |k|) in curves."""
-    k = np.abs(np.asarray(curvature_1pm, dtype=float))
-    with np.errstate(divide='ignore'):
-        lateral = np.sqrt(limits.max_lateral_accel_mps2 / np.maximum(k, 1e-12))
-    return np.minimum(limits.max_speed_mps, lateral)
+    """The fastest speed at each point: max_speed, and in curves sqrt(a_lat / |k|)
+    and max_rate / |k|."""
+    k = np.maximum(np.abs(np.asarray(curvature_1pm, dtype=float)), 1e-12)
+    lateral = np.sqrt(limits.max_lateral_accel_mps2 / k)
+    return np.minimum(np.minimum(limits.max_speed_mps, lateral), limits.max_rate_radps / k)
 
 
 def speed_profile(s, ceiling_mps, start_speed_mps, max_accel_mps2):
@@ -100,7 +106,11 @@ def timed_reference(xs, ys, limits, robot_xy=None, robot_speed_mps=0.0):
         s, x, y, heading, curvature = (a[i:] for a in (s - s[i], x, y, heading, curvature))
     v = speed_profile(s, curvature_speed_limit(curvature, limits), robot_speed_mps,
                       limits.max_accel_mps2)
+    ds = np.diff(s)
     mean = 0.5 * (v[:-1] + v[1:])
-    dt = np.diff(s) / np.maximum(mean, 1e-9)
+    # A step from rest to rest (a path of one step, or the robot at its end)
+    # is crossed accelerating then braking at a_max: 2 sqrt(ds / a).
+    rest_to_rest = 2.0 * np.sqrt(ds / limits.max_accel_mps2)
+    dt = np.where(mean > 1e-9, ds / np.maximum(mean, 1e-9), rest_to_rest)
     t = np.concatenate([[0.0], np.cumsum(dt)])
     return SampledReference(t, x, y, heading, v, v * curvature)

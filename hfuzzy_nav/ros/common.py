@@ -138,6 +138,21 @@ class HfuzzyNode(GuardedNode):
     def on_cleanup(self, state):
         return TransitionCallbackReturn.SUCCESS
 
+    def on_shutdown(self, state):
+        """The lifecycle shutdown transition (from any state): stop commanding."""
+        self._stop_commanding('shut down')
+        return TransitionCallbackReturn.SUCCESS
+
+    def on_error(self, state):
+        self._stop_commanding('error')
+        return TransitionCallbackReturn.SUCCESS
+
+    def _stop_commanding(self, why):
+        if self.active:
+            self.active = False
+            self.on_inactive()
+        self.get_logger().info(f'{why}: no more commands')
+
     def on_inactive(self):
         """Deactivated: send what stops the robot (zero commands)."""
 

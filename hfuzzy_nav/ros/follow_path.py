@@ -11,7 +11,11 @@ from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.clock import Clock, ClockType
 from rclpy.task import Future
 
+from hfuzzy_nav.ros.transforms import TransformMissing
+
 FEEDBACK_PERIOD_S = 0.1
+ODOMETRY_WAIT_S = 2.0    # a goal sent before the first odometry (right after activation) waits this long
+ODOMETRY_STALE_S = 1.0   # odometry silent this long (wall clock) during a goal: it fails
 
 
 def key(handle):
@@ -31,6 +35,7 @@ class FollowPathServer:
     def __init__(self, node):
         self.node = node
         self.running = {}      # goal id -> Goal (handles are not hashable)
+        self.odometry_waiters = []
         self.server = ActionServer(node, FollowPath, 'follow_path', execute_callback=self.execute,
                                    goal_callback=lambda _request: GoalResponse.ACCEPT,
                                    handle_accepted_callback=self.accepted,
@@ -41,21 +46,45 @@ class FollowPathServer:
     def accepted(self, handle):
         for other in [g.handle for g in self.running.values()]:   # preemption: the newest wins
             self.node.get_logger().info('follow_path: a new goal preempts the running one')
-            if self.node.tracking is not None and self.node.tracking.goal is other:
-                self.node.tracking.goal = None
+            tr = self.node.tracking
+            if tr is not None and tr.goal is other:
+                tr.goal, tr.preempted = None, True   # driven on until the new goal starts or fails
             self.finish(other, ('aborted', 0, 'preempted by a new goal'))
         handle.execute()
+
+    def odometry_arrived(self):
+        for future in self.odometry_waiters:
+            if not future.done():
+                future.set_result(True)
+        self.odometry_waiters = []
+
+    async def wait_for_odometry(self):
+        """True once odometry has come (at most ODOMETRY_WAIT_S from now)."""
+        if self.node.odom_s is not None:
+            return True
+        future = Future()
+        self.odometry_waiters.append(future)
+        timer = self.node.create_timer(ODOMETRY_WAIT_S, lambda: future.done() or future.set_result(False),
+                                       clock=Clock(clock_type=ClockType.STEADY_TIME))
+        arrived = await future
+        self.node.destroy_timer(timer)
+        return arrived
 
     async def execute(self, handle):
         node = self.node
         outcome = Future()
         if not node.active:
             return self.result(handle, ('aborted', 'UNKNOWN', 'the controller is not active'))
+        await self.wait_for_odometry()
         try:
             node.follow(handle.request.path, goal=handle)
         except ValueError as exc:
             node.get_logger().error(f'follow_path: goal refused: {exc}')
-            return self.result(handle, ('aborted', 'INVALID_PATH', str(exc)))
+            tr = node.tracking
+            if tr is not None and tr.preempted:    # the goal it preempted must not drive on
+                node.stop('the preempting goal was refused')
+            code = 'TF_ERROR' if isinstance(exc, TransformMissing) else 'INVALID_PATH'
+            return self.result(handle, ('aborted', code, str(exc)))
         self.running[key(handle)] = Goal(handle, outcome)
         await outcome
         return self.result(handle, outcome.result())
@@ -90,6 +119,11 @@ class FollowPathServer:
         goal = None if tr is None or tr.goal is None else self.running.get(key(tr.goal))
         if goal is None:
             return
+        now = time.monotonic()
+        if node.odom_wall_s is None or now - node.odom_wall_s > ODOMETRY_STALE_S:
+            node.stop('odometry stale', ('aborted', 'FAILED_TO_MAKE_PROGRESS', 'no odometry for '
+                                         f'{ODOMETRY_STALE_S:g} s'))
+            return
         pose = node.robot_pose(tr.frame)
         if pose is None:
             return
@@ -98,7 +132,6 @@ class FollowPathServer:
         feedback.distance_to_goal = float(remaining)
         feedback.speed = float(node.speed[0])
         tr.goal.publish_feedback(feedback)
-        now = time.monotonic()
         if remaining < goal.best_m - node.p['min_progress_m']:
             goal.best_m, goal.since = remaining, now
         elif now - goal.since > node.p['progress_timeout_s']:

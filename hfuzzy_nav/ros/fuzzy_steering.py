@@ -37,19 +37,23 @@ from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.parameters import accept
 from hfuzzy_nav.ros.preset_parameters import PresetParameters
 from hfuzzy_nav.ros.qos import CONTROL_QOS, LATCHED_QOS, PATH_QOS, SENSOR_QOS, TF_QOS, TF_STATIC_QOS
-from hfuzzy_nav.ros.transforms import TFMessage, EdgeListener
+from hfuzzy_nav.ros.transforms import TFMessage, EdgeListener, TransformMissing
 
 IDLE_ZERO_COMMANDS = 5  # zero Twists sent when a path ends, before going silent
 DUPLICATE_WINDOW_S = 1.0   # a latched path arrives on both subscriptions within this
+MAX_RELAY_INTERVAL_S = 0.5   # velocity mode: a longer gap between cmd_vel_in counts as this
 LIMIT_KEYS = ('max_speed_mps', 'max_rate_radps', 'max_accel_mps2', 'max_angular_accel_radps2')
+TIME_LAW_KEYS = ('max_speed_mps', 'max_rate_radps', 'max_accel_mps2', 'max_lateral_accel_mps2')
 
 
 class Tracking:
-    """The path being followed: its reference (times from start_s) in `frame`."""
+    """The path being followed: its reference (times from start_s) in `frame`;
+    an untimed one keeps its points, to be timed again when the limits change."""
 
-    def __init__(self, reference, start_s, frame, untimed, goal=None):
+    def __init__(self, reference, start_s, frame, untimed, goal=None, points=None):
         self.reference, self.start_s, self.frame = reference, start_s, frame
-        self.untimed, self.goal = untimed, goal
+        self.untimed, self.goal, self.path_xy = untimed, goal, points
+        self.preempted = False
         gx, gy, _, _ = reference.path_points()
         self.points = (gx, gy)
         along = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(gx), np.diff(gy)))])
@@ -77,11 +81,14 @@ class FuzzySteeringNode(HfuzzyNode):
         self.pose = None           # (x, y, theta) from odom, odometry frame
         self.speed = (0.0, 0.0)    # measured (v, w) from odom
         self.odom_s = None         # the last odometry stamp
+        self.odom_wall_s = None    # when it came (steady clock)
+        self.last_relay_wall_s = None
         self.zeros_left = 0
         self.last_command_s = None
         self.recent_paths = []
         self.limiter = CommandLimiter(*(self.p[k] for k in LIMIT_KEYS))
-        self.map_to_odom = EdgeListener(self.p['map_frame_id'], self.p['frame_id'])
+        self.map_to_odom = EdgeListener(self.p['map_frame_id'], self.p['frame_id'],
+                                        self.p['transform_timeout_s'])
         if self.p['cmd_vel_stamped']:
             self.pub = self.create_publisher(TwistStamped, 'cmd_vel', CONTROL_QOS)
         else:
@@ -98,7 +105,7 @@ class FuzzySteeringNode(HfuzzyNode):
         self.create_subscription(Twist, 'cmd_vel_in', self.on_cmd_in, CONTROL_QOS)
         if TFMessage is not None:
             self.create_subscription(TFMessage, '/tf', self.map_to_odom.on_message, TF_QOS)
-            self.create_subscription(TFMessage, '/tf_static', self.map_to_odom.on_message,
+            self.create_subscription(TFMessage, '/tf_static', self.map_to_odom.on_static,
                                      TF_STATIC_QOS)
         self.follow_path = None
         try:
@@ -131,6 +138,10 @@ class FuzzySteeringNode(HfuzzyNode):
             last = self.limiter.last
             self.limiter = CommandLimiter(*(self.p[k] for k in LIMIT_KEYS))
             self.limiter.reset(*last)
+        tr = self.tracking
+        if tr is not None and tr.untimed and any(k in updates for k in TIME_LAW_KEYS):
+            self.retime(tr)      # the rest of an untimed path, at the new limits
+        self.map_to_odom.timeout_s = self.p['transform_timeout_s']
         return accept()
 
     # -- paths --------------------------------------------------------------
@@ -142,7 +153,10 @@ class FuzzySteeringNode(HfuzzyNode):
             return        # a transient-local publisher's path, on the other subscription too
         self.recent_paths.append((msg, via, now))
         if not msg.poses:
-            if self.tracking is not None and self.tracking.goal is None:
+            if self.tracking is not None and self.tracking.goal is not None:
+                self.drop('reference_path', 'an empty path does not cancel a follow_path goal: '
+                          'cancel the goal')
+            elif self.tracking is not None:
                 self.get_logger().info('reference path cancelled')
                 self.stop('cancelled')
             return
@@ -166,24 +180,20 @@ class FuzzySteeringNode(HfuzzyNode):
         if frame not in (self.p['frame_id'], self.p['map_frame_id']):
             raise ValueError(f"frame {frame!r} is neither the odometry frame {self.p['frame_id']!r} "
                              f"nor map_frame_id {self.p['map_frame_id']!r}")
-        if frame != self.p['frame_id'] and self.map_to_odom.transform is None:
-            raise ValueError(f"no {self.p['map_frame_id']} -> {self.p['frame_id']} transform on "
-                             '/tf yet')
+        if frame != self.p['frame_id'] and self.map_to_odom.fresh(self.odom_s) is None:
+            raise TransformMissing(f"no fresh {self.p['map_frame_id']} -> {self.p['frame_id']} "
+                                   f"transform on /tf (within transform_timeout_s "
+                                   f"{self.p['transform_timeout_s']:g} s)")
         t, xs, ys, th = path_arrays(msg)
         untimed = is_untimed(t)
         if untimed:
-            robot = self.robot_pose(frame)
-            if robot is None or self.odom_s is None:
-                raise ValueError('an untimed path starts at the robot: no odometry yet')
-            limits = SpeedLimits(self.p['max_speed_mps'], self.p['max_accel_mps2'],
-                                 self.p['max_lateral_accel_mps2'])
-            reference = timed_reference(xs, ys, limits, robot[:2], max(0.0, self.speed[0]))
-            start_s = self.odom_s
+            reference, start_s = self.time_law(xs, ys, frame)
         else:
             reference, start_s = timed_path_to_reference(t, xs, ys, th)
         was_idle = self.tracking is None
         self.steering.set_reference(reference)
-        self.tracking = Tracking(reference, start_s, frame, untimed, goal)
+        self.tracking = Tracking(reference, start_s, frame, untimed, goal,
+                                 (xs, ys) if untimed else None)
         self.zeros_left = 0
         if was_idle:
             self.limiter.reset(*self.speed)   # ramp from what the robot does now
@@ -193,13 +203,36 @@ class FuzzySteeringNode(HfuzzyNode):
                                f'{reference.end_time_s:.1f} s')
         return self.tracking
 
+    def time_law(self, xs, ys, frame):
+        """(reference, start time) of an untimed path: from the robot's nearest
+        point and speed now, at the limits (core.path_timing)."""
+        robot = self.robot_pose(frame)
+        if robot is None or self.odom_s is None:
+            raise ValueError('an untimed path starts at the robot: no odometry yet')
+        p = self.p
+        limits = SpeedLimits(p['max_speed_mps'], p['max_accel_mps2'], p['max_lateral_accel_mps2'],
+                             p['max_rate_radps'])
+        return timed_reference(xs, ys, limits, robot[:2], max(0.0, self.speed[0])), self.odom_s
+
+    def retime(self, tr):
+        try:
+            tr.reference, tr.start_s = self.time_law(*tr.path_xy, tr.frame)
+        except ValueError as exc:
+            self.get_logger().warning(f'the path could not be timed again: {exc}')
+            return
+        self.steering.set_reference(tr.reference)
+        self.followed_pub.publish(reference_to_path(tr.reference, tr.start_s, tr.frame))
+        self.get_logger().info(f'limits changed: the rest of the path timed again over '
+                               f'{tr.reference.end_time_s:.1f} s')
+
     def robot_pose(self, frame):
-        """The robot's pose in `frame` (the odometry frame or the map frame)."""
+        """The robot's pose in `frame` (the odometry frame, or the map frame
+        through a fresh map -> odom), or None."""
         if self.pose is None:
             return None
         if frame == self.p['frame_id']:
             return self.pose
-        t = self.map_to_odom.transform
+        t = self.map_to_odom.fresh(self.odom_s)
         return None if t is None else compose(t, self.pose)
 
     def stop(self, why, outcome=None):
@@ -222,7 +255,7 @@ class FuzzySteeringNode(HfuzzyNode):
         if pose is None or not within(MAX_COORDINATE_M, *pose[:2]):
             self.drop('odom', 'pose not finite or beyond 1e6 m')
             return
-        if msg.header.frame_id and msg.header.frame_id != self.p['frame_id']:
+        if msg.header.frame_id and msg.header.frame_id.lstrip('/') != self.p['frame_id']:
             self.drop('odom', f"frame {msg.header.frame_id!r} is not {self.p['frame_id']!r}")
             return
         tw = msg.twist.twist
@@ -231,6 +264,9 @@ class FuzzySteeringNode(HfuzzyNode):
         self.pose = pose
         t = stamp_to_s(msg.header.stamp)
         self.odom_s = t
+        self.odom_wall_s = time.monotonic()
+        if self.follow_path is not None:
+            self.follow_path.odometry_arrived()
         min_gap = 0.5 * self.presets.preset.sample_time_s
         if self.last_command_s is not None and 0.0 <= t - self.last_command_s < min_gap:
             return
@@ -244,8 +280,11 @@ class FuzzySteeringNode(HfuzzyNode):
         if not (math.isfinite(msg.linear.x) and math.isfinite(msg.angular.z)):
             self.drop('cmd_vel_in', 'not finite')
             return
-        self.send(*self.limiter.limit(msg.linear.x, msg.angular.z,
-                                      self.presets.preset.sample_time_s), self.odom_s)
+        now = time.monotonic()
+        last, self.last_relay_wall_s = self.last_relay_wall_s, now
+        dt = self.presets.preset.sample_time_s if last is None else min(now - last,
+                                                                        MAX_RELAY_INTERVAL_S)
+        self.send(*self.limiter.limit(msg.linear.x, msg.angular.z, dt), self.odom_s)
 
     def send(self, v, w, stamp_s):
         if self.p['cmd_vel_stamped']:
@@ -271,8 +310,10 @@ class FuzzySteeringNode(HfuzzyNode):
             return
         pose = self.robot_pose(tr.frame)
         if pose is None:
+            self.get_logger().error(f"{tr.frame} -> {self.p['frame_id']} is stale or gone: stopping")
             self.stop(f'no {tr.frame} -> odometry transform',
-                      ('aborted', 'TF_ERROR', 'the map -> odom transform is gone'))
+                      ('aborted', 'TF_ERROR', f"the {tr.frame} -> {self.p['frame_id']} transform is "
+                       'stale or gone'))
             return
         t = stamp_s - tr.start_s
         end = tr.reference.end_time_s
@@ -301,13 +342,15 @@ class FuzzySteeringNode(HfuzzyNode):
     def diagnostic_values(self):
         now = self.get_clock().now().nanoseconds * 1e-9
         tr = self.tracking
+        wall_age = None if self.odom_wall_s is None else time.monotonic() - self.odom_wall_s
         values = {'mode': self.p['mode'], 'active': self.active,
                   'odom age s': 'never' if self.odom_s is None else f'{now - self.odom_s:.3f}',
+                  'odom wall age s': 'never' if wall_age is None else f'{wall_age:.3f}',
                   'tracking': 'no' if tr is None else
                   f"{'goal' if tr.goal else 'topic'} path in {tr.frame}, "
                   f"{'untimed' if tr.untimed else 'timed'}",
                   'command limited': self.limiter.limited}
-        if tr is not None and self.odom_s is not None and now - self.odom_s > 0.5:
+        if tr is not None and (wall_age is None or wall_age > 0.5):
             return DiagnosticStatus.ERROR, 'tracking but odometry is stale', values
         return DiagnosticStatus.OK, 'running', values
 

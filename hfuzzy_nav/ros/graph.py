@@ -10,7 +10,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from hfuzzy_nav.core.config import config_dir
-from hfuzzy_nav.core.presets import PRESET_SCHEMA
+from hfuzzy_nav.core.presets import PRESET_SCHEMA, preset_path
 from hfuzzy_nav.core.errors import ConfigError
 from hfuzzy_nav.core.schema import Param, Schema, flatten, name_matches, nearest
 from sim_plant.robot import ROBOT_SCHEMA
@@ -174,6 +174,10 @@ NODES = (
                         default='map', read_only=True),
                   Param('base_frame_id', 'string', '', 'frame of TwistStamped commands',
                         default='base_link', read_only=True),
+                  Param('transform_timeout_s', 'double', 's', 'a map_frame_id -> frame_id on /tf '
+                        'older than this (against the odometry stamp) is stale: map paths stop '
+                        '(TF_ERROR); /tf_static never goes stale', default=1.0, low=0.01,
+                        high=3600.0),
                   CMD_VEL_STAMPED,
                   MANAGED,
                   *STEERING_LIMITS,
@@ -371,6 +375,10 @@ def plan_robot(args):
     checked against its parameter (ConfigError naming it)."""
     v = {f.name: _robot_value(f.name, getattr(args, f.name)) for f in fields(RobotArgs)
          if f.name not in ('namespace', 'params_file')}
+    if v['left_joint'] == v['right_joint']:
+        raise ConfigError('launch argument', 'right_joint', f"{v['right_joint']!r} is also the "
+                          'left_joint: the wheels need joints of their own')
+    preset_path(v['controller_preset'], 'launch argument controller_preset')   # exists, or the reason
     ns = normalise_namespace(args.namespace)
     files = (args.params_file,) if args.params_file else ()
     robot = {k: v[k] for k in ('wheel_radius_m', 'half_track_m')}

@@ -31,18 +31,36 @@ def planar(transform):
     return pose if all(math.isfinite(v) for v in pose) else None
 
 
-class EdgeListener:
-    """The latest transform parent -> child seen on /tf or /tf_static."""
+class TransformMissing(ValueError):
+    """A path in a frame whose transform to the odometry frame is missing or stale."""
 
-    def __init__(self, parent, child):
+
+class EdgeListener:
+    """The latest transform parent -> child seen on /tf or /tf_static; one from
+    /tf goes stale `timeout_s` after its stamp (a static one never does)."""
+
+    def __init__(self, parent, child, timeout_s=1.0):
         self.parent, self.child = parent.lstrip('/'), child.lstrip('/')
+        self.timeout_s = timeout_s
         self.transform = None        # (x, y, theta)
         self.stamp_s = None
+        self.static = False
 
-    def on_message(self, msg):
+    def on_message(self, msg, static=False):
         for t in msg.transforms:
             if t.header.frame_id.lstrip('/') == self.parent and t.child_frame_id.lstrip('/') == self.child:
                 pose = planar(t.transform)
                 if pose is not None:
-                    self.transform = pose
+                    self.transform, self.static = pose, static
                     self.stamp_s = t.header.stamp.sec + t.header.stamp.nanosec * 1e-9
+
+    def on_static(self, msg):
+        self.on_message(msg, static=True)
+
+    def fresh(self, now_s):
+        """The transform, or None when there is none or it is stale at `now_s`."""
+        if self.transform is None:
+            return None
+        if self.static or now_s is None or now_s - self.stamp_s <= self.timeout_s:
+            return self.transform
+        return None

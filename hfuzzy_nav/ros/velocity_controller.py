@@ -28,6 +28,7 @@ from hfuzzy_nav.ros.qos import CONTROL_QOS, SENSOR_QOS
 MAX_BUS_VOLTAGE_V = 1000.0
 RATE_CHECK_READINGS = 50       # readings averaged before the encoder rate is judged
 RATE_TOLERANCE = 0.2           # warn when the encoder period is 20 % off sample_time_s
+RATE_CHECK_MAX_GAP_S = 1.0     # longer gaps are outages, left out of the rate check
 
 
 class VelocityControllerNode(HfuzzyNode):
@@ -56,7 +57,8 @@ class VelocityControllerNode(HfuzzyNode):
         if duty:
             self.create_subscription(BatteryState, 'battery_state', self.on_battery, SENSOR_QOS)
         if self.p['cmd_vel_stamped']:
-            self.create_subscription(TwistStamped, 'cmd_vel', lambda m: self.on_cmd(m.twist), CONTROL_QOS)
+            self.create_subscription(TwistStamped, 'cmd_vel', lambda m: self.on_cmd(m.twist, m.header.stamp),
+                                     CONTROL_QOS)
         else:
             self.create_subscription(Twist, 'cmd_vel', self.on_cmd, CONTROL_QOS)
         self.create_subscription(JointState, 'joint_states', self.on_joints, SENSOR_QOS)
@@ -82,14 +84,18 @@ class VelocityControllerNode(HfuzzyNode):
     def now_s(self):
         return self.get_clock().now().nanoseconds * 1e-9
 
-    def on_cmd(self, twist):
+    def on_cmd(self, twist, stamp=None):
         if not (within(self.p['max_speed_mps'], twist.linear.x)
                 and within(self.p['max_rate_radps'], twist.angular.z)):
             self.drop('cmd_vel', f'not finite or beyond max_speed_mps/max_rate_radps '
                                  f'({twist.linear.x:.3g} m/s, {twist.angular.z:.3g} rad/s)')
             return
         self.command = (twist.linear.x, twist.angular.z)
-        self.command_time_s = self.now_s()
+        now = self.now_s()
+        stamped = stamp_to_s(stamp) if stamp is not None else 0.0
+        # A stamped command is as old as its stamp (as diff_drive_controller times
+        # it out); an unstamped one, or a stamp from the future, counts from now.
+        self.command_time_s = stamped if 0.0 < stamped <= now else now
         if self.active and self.command == (0.0, 0.0) and self.p['stop_on_zero_command']:
             self.publish_zero()     # at once, not at the next encoder reading
 
@@ -115,7 +121,7 @@ class VelocityControllerNode(HfuzzyNode):
         an implausible one); warns once when the encoder rate is off."""
         last, self.last_encoder_stamp_s = self.last_encoder_stamp_s, stamp_s
         ts = self.presets.preset.sample_time_s
-        if last is None or not 0.0 < stamp_s - last <= 10.0 * ts:
+        if last is None or not 0.0 < stamp_s - last <= RATE_CHECK_MAX_GAP_S:
             return None
         dt = stamp_s - last
         if not self.rate_checked:
@@ -128,7 +134,7 @@ class VelocityControllerNode(HfuzzyNode):
                         f'encoders arrive every {mean * 1e3:.1f} ms, more than '
                         f'{RATE_TOLERANCE:.0%} off sample_time_s {ts * 1e3:.1f} ms: the loops use '
                         'the measured interval, but their gains were tuned for sample_time_s')
-        return dt
+        return dt if dt <= 10.0 * ts else None   # a gap, not a rate: the loops restart from it
 
     def on_joints(self, msg):
         if not self.active:
@@ -146,13 +152,15 @@ class VelocityControllerNode(HfuzzyNode):
             return
         self.encoder_wall_s = time.monotonic()
         dt = self.interval(stamp_s)
+        # abs(): after the clock jumps back (a simulation restarted) old commands are stale too
         stale = (self.command_time_s is None
-                 or self.now_s() - self.command_time_s > self.p['cmd_vel_timeout_s'])
+                 or abs(self.now_s() - self.command_time_s) > self.p['cmd_vel_timeout_s'])
         if stale or (self.command == (0.0, 0.0) and self.p['stop_on_zero_command']):
             self.publish_zero()
             return
         v, w = body_velocity(speeds[0], speeds[1], self.robot['wheel_radius_m'],
                              self.robot['half_track_m'])
+        self.controller.supply_V = self.bus_voltage()    # saturation at what the bus gives
         left_V, right_V = self.controller.step(self.command[0], self.command[1], v, w, dt)
         self.zeroed = False
         self.stats['saturated'] += bool(self.controller.saturated)

@@ -47,9 +47,11 @@ def load_run(bag, strict=False):
         raise BagError(f'{bag}: no followed_path or reference_path topic: nothing to compare '
                        'against')
     reference = start = None
+    path_frame = None
     for m in reader.messages([path_topic]):
         msg = decode(m)  # rosbags' Path has the attributes path_to_reference reads
         if msg.poses:
+            path_frame = msg.header.frame_id.lstrip('/')
             try:
                 reference, start = path_to_reference(msg)
             except ValueError as exc:
@@ -59,6 +61,12 @@ def load_run(bag, strict=False):
     truth_topic = _find(reader, 'ground_truth/odom') or _find(reader, 'odom')
     if truth_topic is None:
         raise BagError(f'{bag}: neither ground_truth/odom nor odom recorded')
+    for m in reader.messages([truth_topic]):
+        frame = decode(m).header.frame_id.lstrip('/')
+        if frame and path_frame and frame != path_frame:
+            raise BagError(f'{bag}: {path_topic} is in {path_frame!r} but {truth_topic} in '
+                           f'{frame!r}: no transform is applied, so they cannot be compared')
+        break
     truth = _odometry_rows(reader, truth_topic)
     odom_topic = _find(reader, 'odom') if truth_topic.endswith('ground_truth/odom') else None
     odom = _odometry_rows(reader, odom_topic) if odom_topic and odom_topic != truth_topic \
