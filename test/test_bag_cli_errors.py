@@ -40,7 +40,7 @@ def bags(tmp_path):
     ('play', 'absent', 'no such bag'),
     ('analyze', 'truncated', 'bag repair'),
     ('analyze', 'no_meta', 'no metadata.yaml'),
-    ('analyze', 'no_path', 'no reference_path'),
+    ('analyze', 'no_path', 'no followed_path or reference_path'),
     ('analyze', 'garbage', 'not a readable MCAP'),
     ('bag repair', 'garbage', 'nothing to repair'),
     ('bag repair', 'absent', 'no such bag'),

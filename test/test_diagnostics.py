@@ -19,10 +19,13 @@ def test_every_node_reports_at_1_hz_with_its_figures(probe, graph):  # noqa: F81
     seen = []
     probe.node.create_subscription(DiagnosticArray, '/diagnostics',
                                    lambda m: seen.append((time.monotonic(), m)), 50)
-    probe.spin_for(4.5)
+    probe.spin_until(lambda: set(EXPECTED) <= {s.hardware_id for _, m in seen for s in m.status},
+                     20.0, 'a report from every node')
+    seen.clear()
+    probe.spin_for(3.6)
     for name, keys in EXPECTED.items():
         reports = [(t, s) for t, m in seen for s in m.status if s.hardware_id == name]
-        assert len(reports) >= 3, f'{name}: {len(reports)} reports in 4.5 s'
+        assert len(reports) >= 3, f'{name}: {len(reports)} reports in 3.6 s'
         gaps = [b[0] - a[0] for a, b in zip(reports, reports[1:])]
         assert all(0.5 < g < 1.6 for g in gaps), (name, gaps)
         status = reports[-1][1]

@@ -4,9 +4,10 @@
 # gives the rule tables (config/rules/paper_rules.yaml) but not the
 # membership functions' vertices, the output ranges, K_i, C_i, Ts or the
 # input scaling. The principles use the robot (config/robot.yaml: half track
-# b = 0.265 m, motors, 24 V) and the fastest reference of the paper's
-# position-mode experiments, Fig. 7's 0.8 m/s through a 0.3 m corner
-# (2.67 rad/s). paper_fitted.yaml is the calibration to Fig. 8 instead.
+# b = 0.265 m, motors, 24 V) and the fastest reference of the position-mode
+# runs: Fig. 7's 0.8 m/s, through the 0.3 m corner this project chose for
+# it (the paper prints no radius): 2.67 rad/s. Ts (10 ms) and the r
+# vertices are conventions. paper_fitted.yaml is the calibration to Fig. 8.
 # Angles in rad: pi/6 = 0.5236, pi/3 = 1.0472, pi/2 = 1.5708, pi = 3.1416.
 description: the hierarchical fuzzy controller as published
 sample_time_s: 0.01                 # Ts of odometry, FS, PFLC and PFAC
@@ -37,7 +38,7 @@ steering:                           # FS, Table 2
         PB: [1.0472, 1.5708, 3.1416]
   outputs:                          # equally spaced centres over the range; PM = the fastest reference
     v_d: {terms: [ZE, PS, PM, PB], range: [0.0, 1.2]}                 # m/s: PM 0.8 (Fig. 7)
-    w_d: {terms: [NB, NM, NS, ZE, PS, PM, PB], range: [-4.0, 4.0]}    # rad/s: PM 2.67 (Fig. 7's corner)
+    w_d: {terms: [NB, NM, NS, ZE, PS, PM, PB], range: [-4.0, 4.0]}    # rad/s: PM 2.67 (the 0.3 m corner)
   lookahead_m: 0.0                  # enhanced: steer at a point ahead of the reference
   feedforward: false                # enhanced: add the reference's (v_r, w_r)
 

@@ -1,8 +1,10 @@
 """The calibration behind the `paper_fitted` preset, declared and repeatable:
-the open choices the S-curve is most sensitive to (the v_d and w_d output
-ranges and the spread of the phi terms) fitted to Fig. 8 alone (max
-position error 0.28 m, max orientation error <= 0.07 rad) on a fixed grid,
-starting from the principled `paper` preset. The left turn (Fig. 7) and the
+three open choices of the steering (the v_d and w_d output ranges and the
+spread of the phi terms: chosen before the sensitivity was measured, the
+two the earlier sweep had moved plus v_d, which sets the lag; the d_e terms,
+which move the S-curve as much as v_d does, stay principled) fitted to
+Fig. 8 alone (max position error 0.28 m, max orientation error <= 0.07 rad)
+on a fixed grid, starting from the principled `paper` preset. The left turn (Fig. 7) and the
 velocity profile (Fig. 6) are then predictions, never looked at by the fit.
 
 `hfuzzy-nav bench calibrate [--write-preset]` runs it; test_calibration.py
