@@ -134,7 +134,7 @@ class VelocityControllerNode(HfuzzyNode):
                         f'encoders arrive every {mean * 1e3:.1f} ms, more than '
                         f'{RATE_TOLERANCE:.0%} off sample_time_s {ts * 1e3:.1f} ms: the loops use '
                         'the measured interval, but their gains were tuned for sample_time_s')
-        return dt if dt <= 10.0 * ts else None   # a gap, not a rate: the loops restart from it
+        return dt if dt <= 10.0 * ts else None   # a gap, not a rate: the step takes the nominal interval
 
     def on_joints(self, msg):
         if not self.active:
