@@ -216,3 +216,11 @@ class DiffDrivePlant:
         f, tq = self.nonlinear_inputs(v, w, th, t)
         dz = self._a @ np.asarray(y[:6]) + self._bm @ np.array([self.saturate(ul), self.saturate(ur), f, tq])
         return np.concatenate([dz, [v * math.cos(th), v * math.sin(th)]])
+
+
+def wheel_torques_Nm(robot, state):
+    """(left, right) motor torque at each wheel, r_g K_t i (K_t = K_e in SI):
+    what a driver that measures current reports as JointState.effort."""
+    g = robot.gear_ratio
+    return (g * robot.left_motor.back_emf_constant_Vs_per_rad * state.left_A,
+            g * robot.right_motor.back_emf_constant_Vs_per_rad * state.right_A)

@@ -137,3 +137,17 @@ def test_slope_pulls_the_robot_downhill():
     robot = symmetric_robot(slope_rad=0.1, slope_downhill_direction_rad=math.pi)
     plant = run_plant(robot, lambda t: (0.0, 0.0), 3.0)  # shorted motors brake, but it rolls
     assert plant.state.x_m < -0.01
+
+
+def test_wheel_torques_are_the_motor_torque_at_the_wheel():
+    from sim_plant.dynamics import DiffDrivePlant, PlantState, wheel_torques_Nm
+    from sim_plant.robot import load_robot
+    robot = load_robot()
+    plant = DiffDrivePlant(robot, PlantState())
+    for _ in range(40):                      # 0.1 s of unequal voltages
+        plant.step(6.0, 3.0)
+    left, right = wheel_torques_Nm(robot, plant.state)
+    g = robot.gear_ratio
+    assert left == g * robot.left_motor.back_emf_constant_Vs_per_rad * plant.state.left_A
+    assert right == g * robot.right_motor.back_emf_constant_Vs_per_rad * plant.state.right_A
+    assert left > right > 0.0                # 6 V against 3 V

@@ -100,3 +100,11 @@ def test_recorded_voltages_drive_the_plant_model_along_the_recorded_path(recorde
     assert out.returncode == 0, out.stderr
     deviation = float(out.stdout.split('max ')[1].split(' m')[0])
     assert deviation < 0.02  # same model: only the replies that missed their tick differ
+
+
+def test_the_simulated_base_reports_wheel_efforts(recorded):
+    """JointState.effort: each wheel's motor torque (N m), as current-measuring drivers give."""
+    bag, _, _ = recorded
+    efforts = np.array([list(decode(m).effort) for m in BagReader(bag).messages(['/joint_states'])])
+    assert efforts.shape[1] == 2 and np.all(np.isfinite(efforts))
+    assert np.abs(efforts).max() > 1.0          # driving the S-curve takes torque

@@ -29,7 +29,7 @@ from hfuzzy_nav.ros.conversions import odometry_msg, s_to_stamp, stamp_to_s
 from hfuzzy_nav.ros.graph import OVERLOAD_RATIO, node
 from hfuzzy_nav.ros.parameters import StartupError, declare_robot
 from hfuzzy_nav.ros.qos import CLOCK_QOS, CONTROL_QOS
-from sim_plant.dynamics import DiffDrivePlant, PlantState
+from sim_plant.dynamics import DiffDrivePlant, PlantState, wheel_torques_Nm
 from sim_plant.encoders import Encoders
 from sim_plant.robot import robot_from_flat
 
@@ -123,6 +123,7 @@ class DiffDriveSimNode(HfuzzyNode):
         js.name = [self.p['left_joint'], self.p['right_joint']]
         js.position = [left, right]
         js.velocity = vel
+        js.effort = [float(e) for e in wheel_torques_Nm(self.robot, st)]   # N m at the wheels
         gt = odometry_msg(stamp, self.p['frame_id'], self.p['child_frame_id'], st.x_m, st.y_m,
                           st.theta_rad, st.v_mps, st.w_radps, [0.0] * 6, [0.0] * 6)
         self.gt_pub.publish(gt)
