@@ -33,6 +33,7 @@ setup(
             'path_publisher = hfuzzy_nav.ros.path_publisher:main',
             'diff_drive_sim = hfuzzy_nav.ros.diff_drive_sim:main',
             'recorder = hfuzzy_nav.tools.recorder:main',
+            'excitation = hfuzzy_nav.ros.excitation:main',
         ],
     },
 )

@@ -78,6 +78,20 @@ def cmd_bench(args):
     return 0
 
 
+def cmd_excite(args):
+    from hfuzzy_nav.tools.excite import excite_command
+    excite_command(args.profile, args.amplitude_V, args.duration, args.record, args.sim,
+                   params_file=args.params, log_dir=args.log_dir)
+    return 0
+
+
+def cmd_identify(args):
+    from hfuzzy_nav.tools.identify import identify_command
+    identify_command(args.bag, robot_file=args.robot, fit=args.fit, out=args.out,
+                     json_path=args.json, plots_dir=args.plots, strict=args.strict)
+    return 0
+
+
 def cmd_params(args):
     from hfuzzy_nav.tools.param_tables import params_command
     return params_command(args.readme, write=args.write)
@@ -192,6 +206,35 @@ def build_parser():
     q = bag_sub.add_parser('repair', help='recover a bag left without footer or metadata.yaml')
     q.add_argument('bag')
     p.set_defaults(func=cmd_bag)
+
+    p = sub.add_parser('excite', help='drive a base (or --sim) with a safe voltage profile for '
+                       'identification, and record it')
+    p.add_argument('--profile', choices=('steps', 'chirp', 'prbs'),
+                   help='the profile (default: the excitation node\'s, steps)')
+    p.add_argument('--amplitude-V', dest='amplitude_V', type=float,
+                   help='bound on each wheel\'s voltage (default 3 V, at most 24 V)')
+    p.add_argument('--duration', type=float, help='seconds of profile (default 20)')
+    p.add_argument('--record', metavar='DIR', help='record wheel_voltages, wheel_voltages_applied '
+                   'and joint_states into this bag directory')
+    p.add_argument('--sim', action='store_true', help='start the simulated base too')
+    p.add_argument('--params', help='ROS parameter file (default config/hfuzzy_nav.params.yaml); '
+                   'its /**/excitation section sets the speed limits and joint names')
+    p.add_argument('--log-dir', help='where node logs go (default: a temporary directory)')
+    p.set_defaults(func=cmd_excite)
+
+    p = sub.add_parser('identify', help="fit the plant's parameters to a recorded excitation "
+                       'and write a robot.yaml')
+    p.add_argument('bag', help='bag with wheel_voltages_applied (or wheel_voltages) and '
+                   'joint_states')
+    p.add_argument('--robot', help='start robot .yaml (default config/robot.yaml)')
+    p.add_argument('--fit', metavar='KEYS', help='comma-separated robot keys to fit (default: '
+                   'both armature resistances and back-EMF constants, payload_kg, viscous and '
+                   'Coulomb friction)')
+    p.add_argument('--out', default='robot.yaml', help='the identified robot .yaml to write')
+    p.add_argument('--json', help='write the report as JSON here')
+    p.add_argument('--plots', metavar='DIR', help='write a PNG of model against record here')
+    p.add_argument('--strict', action='store_true', help=STRICT_HELP)
+    p.set_defaults(func=cmd_identify)
     return parser
 
 

@@ -84,6 +84,7 @@ class NodeEntry:
     robot_keys: tuple = ()        # robot description keys it reads (the plant: all)
     preset_sections: tuple = ()   # preset key prefixes it reads, with controller_preset
     sim_time: bool = True         # False: the plant, which is the clock
+    in_run: bool = True           # False: not part of a scenario run (plan() skips it)
 
     @property
     def executable(self):
@@ -219,6 +220,45 @@ NODES = (
                   Param('queue_depth', 'integer', '', 'subscription history depth: absorbs bursts',
                         default=1000, low=1, high=100000, read_only=True),
               ])),
+    NodeEntry('excitation', 'hfuzzy_nav.ros.excitation',
+              'a bounded voltage profile for identification: joint_states in; wheel_voltages out',
+              Schema('excitation', [
+                  Param('profile', 'string', '', 'steps: held levels; chirp: a frequency sweep; '
+                        'prbs: seeded pseudo-random binary; each with common-mode (v) and '
+                        'differential (w) parts', default='steps', choices=('steps', 'chirp', 'prbs'),
+                        read_only=True),
+                  Param('amplitude_V', 'double', 'V', 'bound on |left_V| and |right_V| (and no more '
+                        'than supply_voltage_V)', default=3.0, low=0.0, high=24.0, low_open=True,
+                        read_only=True),
+                  Param('duration_s', 'double', 's', 'length of the profile; then 0 V and the node '
+                        'exits', default=20.0, low=0.0, high=3600.0, low_open=True, read_only=True),
+                  Param('differential_share', 'double', '', 'share of amplitude_V given to the '
+                        'differential part (the rest is common-mode)', default=0.4, low=0.0,
+                        high=0.95, low_open=True, read_only=True),
+                  Param('hold_s', 'double', 's', 'steps: how long each level is held',
+                        default=1.0, low=0.01, high=600.0, read_only=True),
+                  Param('chirp_start_hz', 'double', 'Hz', 'chirp: start of the sweep', default=0.1,
+                        low=0.001, high=20.0, read_only=True),
+                  Param('chirp_end_hz', 'double', 'Hz', 'chirp: end of the sweep', default=2.0,
+                        low=0.001, high=20.0, read_only=True),
+                  Param('bit_s', 'double', 's', 'prbs: the bit period', default=0.2, low=0.01,
+                        high=60.0, read_only=True),
+                  Param('seed', 'integer', '', 'prbs: the seed of the sequence', default=0, low=0,
+                        high=2 ** 31 - 1, read_only=True),
+                  Param('sample_time_s', 'double', 's', 'wheel_voltages period (wall clock)',
+                        default=0.01, low=0.001, high=1.0, read_only=True),
+                  Param('max_speed_mps', 'double', 'm/s', 'a measured |v| above this stops the '
+                        'profile: 0 V, latched', default=0.5, low=0.01, high=20.0, read_only=True),
+                  Param('max_turn_radps', 'double', 'rad/s', 'a measured |w| above this stops the '
+                        'profile: 0 V, latched', default=1.5, low=0.01, high=50.0, read_only=True),
+                  Param('encoder_timeout_s', 'double', 's', 'no joint_states for this long (wall '
+                        'clock), or none yet: 0 V', default=0.1, low=0.01, high=10.0,
+                        read_only=True),
+                  Param('min_subscribers', 'integer', '', 'wait for this many wheel_voltages '
+                        'subscribers (the base, a recorder) before starting the profile',
+                        default=1, low=0, high=100, read_only=True),
+                  *JOINT_NAMES,
+              ]), robot_keys=('wheel_radius_m', 'half_track_m', 'supply_voltage_V'), in_run=False),
 )
 BY_NAME = {n.name: n for n in NODES}
 
@@ -301,6 +341,8 @@ def plan(args, scenario):
     }
     out = []
     for entry in NODES:
+        if not entry.in_run:
+            continue
         if entry.name == 'recorder' and not args.record:
             continue
         parameters = {'use_sim_time': entry.sim_time}
