@@ -1,0 +1,252 @@
+"""`hfuzzy-nav identify BAG`: the plant's parameters fitted to a recorded run
+(wheel_voltages_applied, or wheel_voltages, and joint_states), validated on
+the held-out end of the bag, written as a robot.yaml that `--robot` accepts."""
+import re
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hfuzzy_nav.core.errors import HfuzzyError
+from sim_plant.identification import DEFAULT_KEYS, Record, identify, simulate_record
+from hfuzzy_nav.tools.bag import BagError, BagReader, decode, warn_stderr
+from sim_plant.robot import default_robot_file, load_robot
+
+
+def _find(reader, name):
+    hits = sorted(t for t in reader.topics if t == '/' + name or t.endswith('/' + name))
+    return hits[0] if hits else None
+
+
+def _sides(names):
+    """Indices of the left and right wheel in a JointState's names."""
+    names = [str(n).lower() for n in names]
+    left = [i for i, n in enumerate(names) if 'left' in n]
+    right = [i for i, n in enumerate(names) if 'right' in n]
+    if len(left) == 1 and len(right) == 1:
+        return left[0], right[0]
+    return 0, 1
+
+
+class _Joints:
+    def __init__(self, name, position, velocity, effort, stamp_s=0.0):
+        self.name, self.position, self.velocity, self.effort = name, position, velocity, effort
+        self.stamp_s = stamp_s
+
+
+def _parse_joint_state(data):
+    """A JointState from its CDR bytes, read field by field: rosbags refuses those
+    whose float64 arrays are partly empty (an empty effort, as drivers without
+    current sensing publish), whose sizes its fixed layout does not expect."""
+    import struct
+    little = data[1] == 1
+    e = '<' if little else '>'
+    body = memoryview(data)[4:]
+    pos = 0
+
+    def align(n):
+        nonlocal pos
+        pos += (-pos) % n
+
+    def u32():
+        nonlocal pos
+        align(4)
+        (v,) = struct.unpack_from(e + 'I', body, pos)
+        pos += 4
+        return v
+
+    def string():
+        nonlocal pos
+        n = u32()
+        out = bytes(body[pos:pos + n]).rstrip(b'\0').decode('utf-8', 'replace')
+        pos += n
+        return out
+
+    def doubles():
+        nonlocal pos
+        n = u32()
+        if n == 0:
+            return []
+        align(8)
+        out = list(struct.unpack_from(e + f'{n}d', body, pos))
+        pos += 8 * n
+        return out
+
+    sec, nanosec = u32(), u32()
+    string()                                   # header.frame_id
+    names = [string() for _ in range(u32())]
+    return _Joints(names, doubles(), doubles(), doubles(), sec + nanosec * 1e-9)
+
+
+def _joint_state(message):
+    try:
+        msg = decode(message)
+        return _Joints(msg.name, msg.position, msg.velocity, msg.effort,
+                       msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+    except BagError:
+        try:
+            return _parse_joint_state(message.data)
+        except Exception:  # noqa: BLE001 - not a JointState either way: the decode error
+            raise BagError(f'{message.topic} at {message.log_time_ns * 1e-9:.3f} s: not a valid '
+                           f'{message.msgtype}') from None
+
+
+def record_from_bag(bag, strict=False):
+    """(Record, voltage topic) from a bag: one sample per joint_states message
+    (its log time), the voltage over each interval: for wheel_voltages_applied
+    (published after the period it was applied over) the first one logged after
+    the interval's middle; for wheel_voltages (commands) the last one before
+    the interval starts (0 V before the first)."""
+    reader = BagReader(bag, strict=strict, warn=warn_stderr)
+    volt_topic = _find(reader, 'wheel_voltages_applied') or _find(reader, 'wheel_voltages')
+    if volt_topic is None:
+        raise BagError(f'{bag}: no wheel_voltages_applied or wheel_voltages recorded: '
+                       'nothing to identify from')
+    js_topic = _find(reader, 'joint_states')
+    if js_topic is None:
+        raise BagError(f'{bag}: no joint_states recorded')
+    applied = volt_topic.endswith('wheel_voltages_applied')
+    vt, vv = [], []
+    for m in reader.messages([volt_topic]):
+        msg = decode(m)
+        if len(msg.data) == 2:
+            vt.append(m.log_time_ns * 1e-9)
+            vv.append((float(msg.data[0]), float(msg.data[1])))
+    if len(vt) < 2:
+        raise BagError(f'{bag}: {volt_topic} holds fewer than two 2-value messages')
+    t, stamps, pos, vel, eff = [], [], [], [], []
+    sides = None
+    for m in reader.messages([js_topic]):
+        msg = _joint_state(m)
+        if sides is None:
+            sides = _sides(msg.name)
+        i, j = sides
+        n = max(i, j) + 1
+        t.append(m.log_time_ns * 1e-9)
+        stamps.append(msg.stamp_s)
+        pos.append((msg.position[i], msg.position[j]) if len(msg.position) >= n else None)
+        vel.append((msg.velocity[i], msg.velocity[j]) if len(msg.velocity) >= n else None)
+        eff.append((msg.effort[i], msg.effort[j]) if len(msg.effort) >= n else None)
+    if len(t) < 2:
+        raise BagError(f'{bag}: {js_topic} holds fewer than two messages')
+    vt, vv, t = np.array(vt), np.array(vv), np.array(t)
+    # Only the span the voltages cover.
+    period = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
+    if applied:
+        keep = (t >= vt[0] - 1.01 * period) & (t <= vt[-1] + 0.5 * period)
+    else:
+        keep = t >= vt[0] - 1e-9
+    idx = np.flatnonzero(keep)
+    if idx.size < 2:
+        raise BagError(f'{bag}: {js_topic} and {volt_topic} do not overlap in time')
+    t = t[idx]
+
+    def column(rows):
+        rows = [rows[k] for k in idx]
+        if any(r is None for r in rows):
+            return None
+        return np.array(rows, float)
+
+    if applied:
+        k = np.searchsorted(vt, 0.5 * (t[:-1] + t[1:]))
+        volts = vv[np.minimum(k, len(vt) - 1)]
+    else:
+        k = np.searchsorted(vt, t[:-1] + 1e-9, side='right') - 1
+        volts = np.where(k[:, None] >= 0, vv[np.maximum(k, 0)], 0.0)
+    # The samples' times: the encoder stamps when they are usable (the reading's
+    # own time, free of the recorder's receipt jitter), else the log times.
+    st = np.array(stamps)[idx]
+    steps = np.diff(st)
+    if st[0] > 0.0 and np.all(steps > 0.0) and np.all(steps < 10.0 * max(period, 1e-3)):
+        t = st
+    rec = Record(t - t[0], volts, column(pos), column(vel), column(eff))
+    if rec.angles_rad is None and rec.speeds_radps is None:
+        raise BagError(f'{bag}: {js_topic} has neither positions nor velocities for both wheels')
+    return rec, volt_topic
+
+
+def write_robot_yaml(start_file, values, out):
+    """The start file with `values` ({dotted key: value}) replaced in place (comments
+    kept), checked by loading it back."""
+    lines = Path(start_file).read_text().splitlines(keepends=True)
+    todo = dict(values)
+    block = None
+    for n, line in enumerate(lines):
+        body = line.rstrip('\r\n')
+        nl = line[len(body):]
+        m = re.match(r'^([ ]*)([A-Za-z_][A-Za-z0-9_]*)[ ]*:[ ]*([^#]*?)[ ]*(#.*)?$', body)
+        if not m:
+            continue
+        indent, key, value, comment = m.groups()
+        if not indent:
+            block = key if not value else None
+            dotted = key
+        else:
+            dotted = f'{block}.{key}' if block else None
+        if dotted in todo and value:
+            head = f'{indent}{key}: {todo.pop(dotted):.6g}'
+            pad = ' ' * max(1, body.index('#') - len(head)) if comment else ''
+            lines[n] = f'{head}{pad}{comment or ""}{nl}'
+    for key, value in todo.items():   # not in the start file: appended
+        if '.' in key:
+            raise HfuzzyError(f'{start_file}: no {key} to replace')
+        lines.append(f'{key}: {value:.6g}   # identified\n')
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    Path(out).write_text(''.join(lines))
+    return load_robot(out)
+
+
+def _plots(rec, result, plots_dir):
+    try:
+        import matplotlib
+        matplotlib.use('Agg')
+        import matplotlib.pyplot as plt
+    except ImportError:
+        print('plots: matplotlib not installed, skipped')
+        return
+    from sim_plant.identification import _measured_speeds
+    speeds, _ = simulate_record(result.robot, rec)
+    meas = _measured_speeds(rec)
+    t = rec.t_s[1:]
+    split = rec.t_s[result.fit_samples]
+    Path(plots_dir).mkdir(parents=True, exist_ok=True)
+    fig, axes = plt.subplots(2, 1, sharex=True, figsize=(10, 6))
+    for j, (ax, side) in enumerate(zip(axes, ('left', 'right'))):
+        ax.plot(t, meas[:, j], lw=0.6, label='recorded')
+        ax.plot(t, speeds[:, j], lw=0.8, label='identified model')
+        ax.axvline(split, color='k', ls='--', lw=0.8)
+        ax.set_ylabel(f'{side} wheel, rad/s')
+        ax.legend(loc='upper right')
+    axes[1].set_xlabel('t, s (fit | validation)')
+    fig.tight_layout()
+    path = Path(plots_dir) / 'identify_speeds.png'
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    print(f'plot: {path}')
+
+
+def identify_command(bag, robot_file=None, fit=None, out='robot.yaml', json_path=None,
+                     plots_dir=None, strict=False):
+    wall0 = time.perf_counter()
+    start_file = robot_file or default_robot_file()
+    start = load_robot(start_file)
+    keys = tuple(k.strip() for k in fit.split(',') if k.strip()) if fit else DEFAULT_KEYS
+    rec, topic = record_from_bag(bag, strict)
+    try:
+        result = identify(rec, start, keys)
+    except ValueError as exc:
+        raise HfuzzyError(f'{bag}: {exc}') from None
+    print(f'{bag}: {rec.t_s.size} joint_states samples, voltages from {topic}, '
+          f'effort {"used" if result.used_effort else "not recorded"}')
+    print(result.table())
+    robot = write_robot_yaml(start_file, result.values, out)
+    del robot
+    print(f'robot: {out} (from {start_file}, the fitted values replaced)')
+    if json_path:
+        from hfuzzy_nav.tools.result_files import write_json
+        write_json(json_path, dict(result.as_dict(), bag=str(bag), robot_file=str(out)))
+        print(f'report: {json_path}')
+    if plots_dir:
+        _plots(rec, result, plots_dir)
+    print(f'identification time: {time.perf_counter() - wall0:.2f} s')
+    return result
