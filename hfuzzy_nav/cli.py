@@ -27,7 +27,7 @@ def cmd_launch(args):
     from hfuzzy_nav.tools.launcher import Launch, report_launch
     launch = Launch(args.scenario, controller=args.controller, namespace=args.namespace or '',
                     rate=args.rate, duration_s=args.duration, params_file=args.params,
-                    log_dir=args.log_dir, record_dir=args.record)
+                    log_dir=args.log_dir, record_dir=args.record, robot_file=args.robot)
     report_launch(launch.run(), json_path=args.json)
     return 0
 
@@ -136,6 +136,8 @@ def build_parser():
     p.add_argument('--log-dir', help='where node logs go (default: a temporary directory)')
     p.add_argument('--json', help='write the metrics and loop figures as JSON here')
     p.add_argument('--record', metavar='DIR', help='record the run into this bag directory')
+    p.add_argument('--robot', help='robot .yaml for every node (default config/robot.yaml), e.g. '
+                   'the one `identify` wrote')
     p.set_defaults(func=cmd_launch)
 
     p = sub.add_parser('play', help='publish a bag with its recorded timing and QoS')

@@ -23,6 +23,7 @@ DESCRIPTIONS = {
     'record': 'a bag directory: record the run there',
     'min_subscribers': 'reference_path subscribers to wait for before the path starts',
     'stats_file': "write the plant's loop statistics (JSON) here",
+    'robot_file': "a robot .yaml for every node (e.g. from `hfuzzy-nav identify`; empty: the package's)",
 }
 
 

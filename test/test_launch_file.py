@@ -153,3 +153,25 @@ def test_every_node_is_a_console_script_of_its_module():
 
 def test_only_the_plant_runs_on_wall_time():
     assert [n.name for n in graph.NODES if not n.sim_time] == ['diff_drive_sim']
+
+
+def test_a_robot_file_reaches_every_node_that_reads_the_robot(launch_file, tmp_path):
+    """`launch --robot` (robot_file:=): an identified robot for the plant and the
+    controllers alike; the scenario's plant overrides still come last."""
+    robot = yaml.safe_load((ROOT / 'config' / 'robot.yaml').read_text())
+    robot['wheel_radius_m'] = 0.13
+    robot['left_motor']['armature_resistance_ohm'] = 0.6
+    path = tmp_path / 'my_robot.yaml'
+    path.write_text(yaml.safe_dump(robot))
+    ours, args = launcher_nodes('s_curve', 'paper', tmp_path, robot_file=path)
+    theirs = launch_file(**as_strings(args))
+    for name, (_, files, params, _) in ours.items():
+        assert theirs[name]['parameters'] == [*files, params], name
+    assert ours['odometry'][2]['wheel_radius_m'] == 0.13
+    assert ours['velocity_controller'][2]['wheel_radius_m'] == 0.13
+    assert ours['diff_drive_sim'][2]['left_motor.armature_resistance_ohm'] == 0.6
+    assert 'wheel_radius_m' not in ours['fuzzy_steering'][2]
+    bad = tmp_path / 'bad.yaml'
+    bad.write_text(yaml.safe_dump(dict(robot, wheel_radius_m=-1.0)))
+    with pytest.raises(Exception, match='wheel_radius_m'):
+        launcher_nodes('s_curve', 'paper', tmp_path, robot_file=bad)

@@ -13,7 +13,7 @@ from hfuzzy_nav.core.config import config_dir
 from hfuzzy_nav.core.presets import PRESET_SCHEMA, preset_path
 from hfuzzy_nav.core.errors import ConfigError
 from hfuzzy_nav.core.schema import Param, Schema, flatten, name_matches, nearest
-from sim_plant.robot import ROBOT_SCHEMA
+from sim_plant.robot import ROBOT_SCHEMA, load_robot_dict
 
 PACKAGE = 'hfuzzy_nav'
 MODES = ('position', 'velocity')
@@ -283,6 +283,7 @@ class GraphArgs:
     record: str = ''                 # a bag directory: start the recorder too
     min_subscribers: int = 1         # reference_path subscribers before the path starts
     stats_file: str = ''             # the plant's loop statistics (JSON)
+    robot_file: str = ''             # a robot .yaml for every node (e.g. `identify`'s); '' = config/robot.yaml
 
     @classmethod
     def from_strings(cls, values):
@@ -339,6 +340,10 @@ def plan(args, scenario):
                            'min_subscribers': int(args.min_subscribers)},
         'recorder': {'output': str(Path(args.record).resolve()) if args.record else ''},
     }
+    robot = {}
+    if args.robot_file:   # every robot key its nodes read, from that file (checked whole)
+        data, source = load_robot_dict(str(Path(args.robot_file).resolve()))
+        robot = ROBOT_SCHEMA.check_tree(data, source)
     out = []
     for entry in NODES:
         if not entry.in_run:
@@ -348,7 +353,10 @@ def plan(args, scenario):
         parameters = {'use_sim_time': entry.sim_time}
         if entry.preset_sections:
             parameters['controller_preset'] = args.controller_preset
-        parameters.update(given[entry.name])
+        if robot and entry.robot_keys:
+            keys = ROBOT_SCHEMA.names() if entry.robot_keys == ('*',) else entry.robot_keys
+            parameters.update({k: robot[k] for k in keys if k in robot})
+        parameters.update(given[entry.name])   # the scenario's plant overrides last
         phase = {'recorder': 'recorder', 'path_publisher': 'path'}.get(entry.name, 'graph')
         out.append(LaunchedNode(entry.name, entry.module, entry.executable, ns, (params_file,),
                                 parameters, remaps, phase))

@@ -105,7 +105,8 @@ class Launch:
 
     def __init__(self, scenario_name, controller='paper', namespace='', rate=1.0,
                  duration_s=None, params_file=None, log_dir=None, progress=print,
-                 record_dir=None):
+                 record_dir=None, robot_file=None):
+        self.robot_file = str(robot_file) if robot_file else ''
         from hfuzzy_nav.core.presets import load_preset
         from hfuzzy_nav.core.scenarios import load_scenario
         self.scenario = load_scenario(scenario_name)
@@ -145,7 +146,7 @@ class Launch:
                                real_time_factor=self.rate,
                                record=str(self.record_dir) if self.record_dir else '',
                                min_subscribers=3 if self.record_dir else 2,
-                               stats_file=str(stats_file))
+                               stats_file=str(stats_file), robot_file=self.robot_file)
 
     def start(self, launched, run_params):
         # The nodes stop themselves should this process die without stopping them (SIGKILL).
