@@ -239,8 +239,7 @@ def identify_command(bag, robot_file=None, fit=None, out='robot.yaml', json_path
     print(f'{bag}: {rec.t_s.size} joint_states samples, voltages from {topic}, '
           f'effort {"used" if result.used_effort else "not recorded"}')
     print(result.table())
-    robot = write_robot_yaml(start_file, result.values, out)
-    del robot
+    write_robot_yaml(start_file, result.values, out)
     print(f'robot: {out} (from {start_file}, the fitted values replaced)')
     if json_path:
         from hfuzzy_nav.tools.result_files import write_json
