@@ -1,0 +1,93 @@
+"""The batch simulator's lanes equal scalar `sim` runs of the same cases:
+every built-in scenario, both fuzzy presets (and the baselines), three
+perturbed plants, all in one mixed batch."""
+import math
+
+import numpy as np
+import pytest
+
+from hfuzzy_nav.core.scenarios import builtin_scenarios
+from hfuzzy_nav.tools.batch_sim import saturated_fraction, simulate_batch
+from hfuzzy_nav.tools.simulate import LOG_COLUMNS, load_run_inputs, simulate
+
+PLANTS = {
+    'payload, motors swapped': ['plant.payload_kg=50', 'plant.left_motor.armature_resistance_ohm=0.233',
+                                'plant.right_motor.armature_resistance_ohm=0.476',
+                                'plant.left_motor.back_emf_constant_Vs_per_rad=0.051',
+                                'plant.right_motor.back_emf_constant_Vs_per_rad=0.057'],
+    'encoder ticks and noise, friction': ['plant.encoder_ticks_per_rev=512',
+                                          'plant.encoder_noise_std_rad=0.001',
+                                          'plant.coulomb_friction_Nm=1.5',
+                                          'plant.viscous_friction_Nms_per_rad=0.1'],
+    'slope, slip, disturbance': ['plant.slope_rad=0.05', 'plant.slope_downhill_direction_rad=-1.5708',
+                                 'plant.left_slip_ratio=0.08', 'plant.right_slip_ratio=0.03',
+                                 'plant.disturbance_force_N=20', 'plant.disturbance_torque_Nm=4'],
+}
+METRES = ('max_position_error_m', 'rms_position_error_m', 'max_cross_track_error_m',
+          'final_position_error_m', 'overshoot_m')
+OTHERS = ('max_orientation_error_rad', 'v_rms_error_mps', 'w_rms_error_radps', 'sim_duration_s')
+
+
+def cases_for(presets):
+    return [(sc, pr, plant, load_run_inputs(sc, pr, sets))
+            for sc in builtin_scenarios() for pr in presets for plant, sets in PLANTS.items()]
+
+
+def compare(cases):
+    result = simulate_batch([c[-1] for c in cases])
+    worst = 0.0
+    for (sc, pr, plant, inputs), m, sat in zip(cases, result.metrics, result.saturated_fraction):
+        run = simulate(inputs)
+        s = run.metrics
+        where = f'{sc} / {pr} / {plant}'
+        for key in METRES + OTHERS:
+            assert m[key] == pytest.approx(s[key], abs=1e-6), (where, key, m[key], s[key])
+            worst = max(worst, abs(m[key] - s[key]))
+        if s['settling_time_s'] is None:
+            assert m['settling_time_s'] is None, where
+        else:
+            assert m['settling_time_s'] == pytest.approx(s['settling_time_s'], abs=1e-9), where
+        c = LOG_COLUMNS.index
+        assert sat == saturated_fraction(run.log[:, c('left_V')], run.log[:, c('right_V')],
+                                         inputs.robot.supply_voltage_V), where
+    return worst
+
+
+def test_fuzzy_lanes_equal_scalar_runs():
+    worst = compare(cases_for(('paper', 'enhanced')))
+    print(f'\nworst difference over every metric: {worst:.3g}')
+
+
+def test_baseline_lanes_equal_scalar_runs():
+    compare(cases_for(('kanayama', 'pure_pursuit', 'paper_fitted')))
+
+
+def test_lanes_may_differ_in_preset_values():
+    """One batch, one structure, a different lookahead and loop gain per lane.
+    (Not lookahead 0 with feed-forward: on the reference the FS's bearing
+    atan2(e_y, e_x) of a zero error is ill-conditioned, so rounding alone
+    moves it; the paper preset has lookahead 0 but lags, so its error is not 0.)"""
+    cases = []
+    for k, look in enumerate((0.05, 0.1, 0.3)):
+        sets = [f'steering.lookahead_m={look}', f'velocity_loops.linear.output_scale_V={4.0 + k}',
+                'velocity_loops.angular.integral_gain_V_per_rad=5']
+        cases.append(('s_curve', f'enhanced lookahead {look}', 'nominal',
+                      load_run_inputs('s_curve', 'enhanced', sets)))
+    compare(cases)
+
+
+def test_results_come_back_in_the_callers_order():
+    names = ['left_turn', 's_curve', 'left_turn']
+    presets = ['kanayama', 'paper', 'enhanced']
+    cases = [load_run_inputs(n, p) for n, p in zip(names, presets)]
+    result = simulate_batch(cases)
+    for case, m in zip(cases, result.metrics):
+        assert m['max_position_error_m'] == pytest.approx(
+            simulate(case).metrics['max_position_error_m'], abs=1e-9)
+    assert result.simulated_s == pytest.approx(sum(m['sim_duration_s'] for m in result.metrics))
+    assert math.isfinite(result.real_time_factor) and result.real_time_factor > 0
+
+
+def test_an_empty_batch_is_empty():
+    result = simulate_batch([])
+    assert result.metrics == [] and np.asarray(result.saturated_fraction).size == 0
