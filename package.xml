@@ -27,6 +27,7 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <!-- mcap, mcap-ros2-support and rosbags (bags) come from pip: requirements.txt -->
+  <!-- optuna (the tuner's TPE sampler and study) and dask[distributed] (its trials on a Dask cluster) come from pip: requirements.txt -->
 
   <test_depend>python3-pytest</test_depend>
   <test_depend>action_msgs</test_depend>

@@ -59,7 +59,10 @@ def cmd_surface(args):
 
 def cmd_bench(args):
     from hfuzzy_nav.tools import bench
-    if args.bench_command == 'control':
+    if args.bench_command == 'control' and args.monte_carlo is not None:
+        from hfuzzy_nav.tools.monte_carlo import monte_carlo_command
+        monte_carlo_command(args.monte_carlo, args.seed, args.out)
+    elif args.bench_command == 'control':
         bench.control_command(args.out)
     elif args.bench_command == 'faults':
         bench.faults_command(args.out)
@@ -69,12 +72,27 @@ def cmd_bench(args):
     elif args.bench_command == 'ablation':
         from hfuzzy_nav.tools.ablation import ablation_command
         ablation_command(args.out, json_path=args.json)
+    elif args.bench_command == 'tuned':
+        from hfuzzy_nav.tools.tuned_comparison import tuned_command
+        tuned_command(args.out, trials=args.trials, seed=args.seed, batch=args.batch,
+                      workers=args.workers, scheduler=args.scheduler, draws=args.draws,
+                      per_task=args.per_task)
     elif args.bench_command == 'calibrate':
         from hfuzzy_nav.tools.calibration import calibrate_command
         calibrate_command(args.out, write_preset=args.write_preset)
     else:
         bench.compute_command(args.out, json_path=args.json, graph=not args.no_graph,
-                              graph_duration_s=args.graph_duration)
+                              graph_duration_s=args.graph_duration, batch_lanes=args.batch_lanes)
+    return 0
+
+
+def cmd_tune(args):
+    from hfuzzy_nav.tools.tuning import tune_command
+    tune_command(args.preset, robot_file=args.robot, scenarios=args.scenarios, cases=args.cases,
+                 trials=args.trials, workers=args.workers, scheduler=args.scheduler,
+                 seed=args.seed, batch=args.batch, out=args.out,
+                 eval_scenarios=args.eval_scenarios, eval_cases=args.eval_cases,
+                 per_task=args.per_task)
     return 0
 
 
@@ -95,6 +113,17 @@ def cmd_identify(args):
 def cmd_params(args):
     from hfuzzy_nav.tools.param_tables import params_command
     return params_command(args.readme, write=args.write)
+
+
+def _cluster_arguments(p):
+    """Where `tune` and `bench tuned` run their trials, and in what pieces."""
+    where = p.add_mutually_exclusive_group()
+    where.add_argument('--workers', type=int, default=2, help='local Dask worker processes, one '
+                       'thread each (default 2)')
+    where.add_argument('--scheduler', metavar='ADDRESS', help='a running Dask scheduler instead, '
+                       'e.g. tcp://10.0.0.5:8786 (its workers need this package)')
+    p.add_argument('--per-task', type=int, default=4, metavar='K', help='trials per cluster task, '
+                   'run as the lanes of one batch simulation, whatever the worker count (default 4)')
 
 
 def build_parser():
@@ -169,11 +198,17 @@ def build_parser():
     bench_sub.required = True
     q = bench_sub.add_parser('control', help='every controller x scenario x plant perturbation')
     q.add_argument('--out', default='bench', help='directory for the table, JSON and plot')
+    q.add_argument('--monte-carlo', type=int, metavar='N', help='instead: every controller on '
+                   'the same N random plants of config/monte_carlo.yaml (monte_carlo.md/.json/.png)')
+    q.add_argument('--seed', type=int, default=1, metavar='S',
+                   help='seed of the --monte-carlo draws (default 1)')
     q = bench_sub.add_parser('compute', help='fuzzy evaluation, plant step, real-time factors, '
                              'graph latency, recorder throughput')
     q.add_argument('--out', default='bench', help='directory for compute.json/.txt')
     q.add_argument('--json', help='write the figures here instead')
     q.add_argument('--no-graph', action='store_true', help='skip the DDS figures')
+    q.add_argument('--batch-lanes', type=int, nargs='+', default=[1000, 10000], metavar='N',
+                   help='lane counts of the batch simulator figures (default 1000 10000)')
     q.add_argument('--graph-duration', type=float, default=60.0, help='seconds of graph run')
     q = bench_sub.add_parser('faults', help='the fault campaign: dead nodes, a killed launcher, '
                              'hostile inputs (about 2 minutes)')
@@ -192,7 +227,44 @@ def build_parser():
     q.add_argument('--out', default='bench', help='directory for calibration.md/.json')
     q.add_argument('--write-preset', action='store_true',
                    help='write config/controllers/paper_fitted.yaml from the result')
+    q = bench_sub.add_parser('tuned', help='paper, enhanced, kanayama and pure_pursuit each '
+                             'tuned with the same budget, then compared on held-out scenarios, '
+                             'every perturbation and Monte-Carlo plants (tuned.md/.json)')
+    q.add_argument('--out', default='bench', help='directory for tuned.md/.json and tuned/')
+    q.add_argument('--trials', type=int, default=64, help='trials per controller (default 64)')
+    q.add_argument('--seed', type=int, default=0, help='TPE seed, the same for every controller')
+    q.add_argument('--batch', type=int, default=8, help='trials asked per round (default 8)')
+    _cluster_arguments(q)
+    q.add_argument('--draws', type=int, default=24, help='Monte-Carlo plants on the held-out '
+                   'scenarios (0: none; default 24)')
     p.set_defaults(func=cmd_bench)
+
+    p = sub.add_parser('tune', help="search a preset's tunable keys with Optuna (TPE) on Dask; "
+                       'write the tuned preset', description='Tune a preset: minimise the mean '
+                       'over the scenarios x cases of max_position_error_m + 0.5 m x '
+                       'saturated_fraction (the share of control samples with a wheel command at '
+                       'the supply). The keys searched are those the schema marks tunable for the '
+                       "preset's steering algorithm and velocity loops; the same seed, trials, "
+                       '--batch and --per-task give the same best on any number of workers.')
+    p.add_argument('--preset', default='paper', help='paper, enhanced, kanayama, pure_pursuit or '
+                   'a preset .yaml (default paper)')
+    p.add_argument('--robot', help='robot/plant .yaml (default config/robot.yaml)')
+    p.add_argument('--scenarios', nargs='+', default=['s_curve', 'left_turn', 'circle'],
+                   metavar='SCENARIO', help='tuning scenarios (default s_curve left_turn circle)')
+    p.add_argument('--cases', nargs='+', default=['nominal', 'payload +50 kg', 'motors swapped'],
+                   metavar='CASE', help="plant cases of `bench control` by name (default nominal "
+                   "'payload +50 kg' 'motors swapped')")
+    p.add_argument('--trials', type=int, default=64, help='number of trials (default 64)')
+    _cluster_arguments(p)
+    p.add_argument('--seed', type=int, default=0, help='TPE sampler seed (default 0)')
+    p.add_argument('--batch', type=int, default=8, help='trials asked and run per round, '
+                   'whatever the worker count (default 8)')
+    p.add_argument('--out', help='output directory (default out/tune/<preset>)')
+    p.add_argument('--eval-scenarios', nargs='+', default=['figure_eight', 'square', 'slalom'],
+                   metavar='SCENARIO', help='held-out scenarios (default figure_eight square slalom)')
+    p.add_argument('--eval-cases', nargs='+', metavar='CASE',
+                   help='held-out plant cases (default: every case of `bench control`)')
+    p.set_defaults(func=cmd_tune)
 
     p = sub.add_parser('params', help="check (or --write) the README's parameter tables "
                        'against the schema')

@@ -91,3 +91,25 @@ def test_results_come_back_in_the_callers_order():
 def test_an_empty_batch_is_empty():
     result = simulate_batch([])
     assert result.metrics == [] and np.asarray(result.saturated_fraction).size == 0
+
+
+def test_worker_processes_give_the_same_lanes():
+    cases = [load_run_inputs(n, 'enhanced', s) for n in ('left_turn', 'circle')
+             for s in ([], ['plant.payload_kg=30'])]
+    one = simulate_batch(cases)
+    two = simulate_batch(cases, workers=2)
+    # Other batch sizes take other linear-algebra paths in the plant: rounding apart.
+    for a, b in zip(one.metrics, two.metrics):
+        assert a.keys() == b.keys()
+        for key, value in a.items():
+            assert value == (None if value is None else pytest.approx(b[key], abs=1e-12)), key
+    assert list(two.saturated_fraction) == list(one.saturated_fraction)
+
+
+def test_plan_batches_groups_by_structure_and_splits_for_workers():
+    from hfuzzy_nav.tools.batch_sim import plan_batches
+    cases = [load_run_inputs('left_turn', p) for p in ('paper', 'enhanced', 'paper', 'kanayama')]
+    batches = plan_batches(cases)
+    assert sorted(map(sorted, batches)) == [[0, 2], [1], [3]]
+    assert sorted(map(sorted, plan_batches(cases, workers=2))) == [[0], [1], [2], [3]]
+    assert all(len(b) <= 1 for b in plan_batches(cases, max_lanes=1))

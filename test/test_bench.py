@@ -31,13 +31,15 @@ def test_simpful_builds_the_same_steering_system():
 
 def test_bench_compute_writes_its_figures(tmp_path):
     out = subprocess.run([sys.executable, '-m', 'hfuzzy_nav.cli', 'bench', 'compute', '--no-graph',
-                          '--json', tmp_path / 'c.json'], capture_output=True, text=True, cwd=ROOT,
+                          '--batch-lanes', '20', '40', '--json', tmp_path / 'c.json'], capture_output=True, text=True, cwd=ROOT,
                          timeout=300)
     assert out.returncode == 0, out.stderr
     figures = json.loads((tmp_path / 'c.json').read_text())
     for key in ('fs_scalar_us', 'fs_batch_us', 'simpful_us', 'speedup_vs_simpful', 'plant_step_us',
                 's_curve_real_time_factor', 'graph_latency_p50_ms', 'graph_latency_p99_ms',
-                'recorder_msgs_per_s'):
+                'recorder_msgs_per_s', 'batch_sim_real_time_factor', 'scalar_sim_real_time_factor'):
         assert key in figures
+    assert set(figures['batch_sim_real_time_factor']) == {'20', '40'}
+    assert all(r > 0 for r in figures['batch_sim_real_time_factor'].values())
     assert figures['fs_scalar_us'] > 0 and figures['speedup_vs_simpful'] > 1
     assert 'targets:' in out.stdout and (tmp_path / 'c.txt').is_file()

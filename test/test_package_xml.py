@@ -52,6 +52,8 @@ PIP_ONLY = {
     'simpful': 'simpful',
     'colcon_core': 'colcon-core',
     'colcon_ros': 'colcon-ros',
+    'optuna': 'optuna',
+    'distributed': 'dask',   # requirements.txt's dask[distributed] installs it
 }
 # A submodule import that also needs another package of its own: nodes built
 # on rclpy.lifecycle serve the lifecycle_msgs services and topics.

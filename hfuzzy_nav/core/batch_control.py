@@ -80,6 +80,9 @@ class BatchTerms:
             self._rise_next = self._b1[1:] - self._a1[1:]       # b - a of the upper term
             self._a_next = self._a1[1:].copy()
             self._clampable = bool(np.all(self._fall > 0.0) and np.all(self._rise_next > 0.0))
+            self._b_next = self._b1[1:].copy()
+            self._ruspini = self._clampable and bool(np.all(self._c1[:-1] == self._b1[1:])
+                                                     and np.all(self._a1[1:] == self._b1[:-1]))
 
     def adjacent(self, x):
         """TermSet.adjacent_memberships per lane: (i, mu of term i, mu of term i+1)."""
@@ -118,6 +121,20 @@ class BatchTerms:
                 mu_lo = np.where(x < c_lo, (c_lo - x) / (c_lo - b_lo), 0.0)
                 mu_hi = np.where(x > a_hi, (x - a_hi) / (b_hi - a_hi), 0.0)
             return i, np.where(x < b_lo, 1.0, mu_lo), np.where(x > b_hi, 1.0, mu_hi)
+        if self._ruspini:
+            # Each term's feet at its neighbours' vertices: c_i = b_i+1, a_i+1 = b_i, so the
+            # widths are b_i+1 - b_i, the same numbers the scalar subtracts.
+            b_lo, b_hi = self._b1.take(i), self._b_next.take(i)
+            width = np.subtract(b_hi, b_lo)
+            mu_lo = np.subtract(b_hi, x, out=b_hi)
+            np.divide(mu_lo, width, out=mu_lo)
+            mu_hi = np.subtract(x, b_lo, out=b_lo)
+            np.divide(mu_hi, width, out=mu_hi)
+            np.maximum(mu_lo, 0.0, out=mu_lo)
+            np.minimum(mu_lo, 1.0, out=mu_lo)
+            np.maximum(mu_hi, 0.0, out=mu_hi)
+            np.minimum(mu_hi, 1.0, out=mu_hi)
+            return i, mu_lo, mu_hi
         mu_lo = self._c1.take(i)
         np.subtract(mu_lo, x, out=mu_lo)
         np.divide(mu_lo, self._fall.take(i), out=mu_lo)

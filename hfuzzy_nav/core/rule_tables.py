@@ -44,17 +44,25 @@ def load_tables(data, source):
 def build_system(table, inputs_section, outputs_section, inference):
     """A FuzzySystem from a rule table and a preset's input terms and output scales.
 
-    `inputs_section` maps each input name to {universe, terms};
+    `inputs_section` maps each input name to {universe, terms, optional scale};
     `outputs_section` maps each output name to {terms: [...], range: [lo, hi]}
-    (equally spaced centres) or {centres: {term: value}}.
+    (equally spaced centres) or {centres: {term: value}}, and an optional scale.
+    An input's `scale` multiplies its universe and every vertex (the input divided
+    by it before fuzzification); an output's multiplies its centres. Absent, it is 1
+    and the numbers are used as written.
     """
     src = inputs_section.source
     term_sets = {}
     for name in (table.rows, table.columns):
         sec = inputs_section.section(name)
-        sec.check_known({'universe', 'terms'})
-        term_sets[name] = TermSet(name, sec.raw('universe'), sec.raw('terms'), src,
-                                  key=sec.prefix.rstrip('.'))
+        sec.check_known({'universe', 'terms', 'scale'})
+        scale = _scale(sec)
+        universe, terms = sec.raw('universe'), sec.raw('terms')
+        if scale != 1.0:
+            universe = _times(universe, scale)
+            if isinstance(terms, dict):
+                terms = {t: _times(abc, scale) for t, abc in terms.items()}
+        term_sets[name] = TermSet(name, universe, terms, src, key=sec.prefix.rstrip('.'))
     rows, cols = term_sets[table.rows], term_sets[table.columns]
     # Every table row/column must be a defined term and every term must have a row/column.
     row_terms = {r for r, _ in table.cells}
@@ -71,14 +79,15 @@ def build_system(table, inputs_section, outputs_section, inference):
     centres = {}
     for out in table.outputs:
         sec = outputs_section.section(out)
+        scale = _scale(sec)
         if 'centres' in sec.data:
-            sec.check_known({'centres'})
+            sec.check_known({'centres', 'scale'})
             raw = sec.raw('centres')
             if not isinstance(raw, dict):
                 raise ConfigError(src, sec.key('centres'), 'must map term names to centres')
             centres[out] = {t: finite_number(src, sec.key(f'centres.{t}'), v) for t, v in raw.items()}
         else:
-            sec.check_known({'terms', 'range'})
+            sec.check_known({'terms', 'range', 'scale'})
             terms = sec.raw('terms')
             rng = sec.raw('range')
             if not isinstance(terms, list) or len(terms) < 2:
@@ -89,4 +98,24 @@ def build_system(table, inputs_section, outputs_section, inference):
             if not lo < hi:
                 raise ConfigError(src, sec.key('range'), f'low {lo} must be below high {hi}')
             centres[out] = equally_spaced_centres(terms, lo, hi)
+        if scale != 1.0:
+            centres[out] = {t: c * scale for t, c in centres[out].items()}
     return FuzzySystem(rows, cols, table, centres, inference, src)
+
+
+def _scale(sec):
+    """A term set's `scale`: a finite number > 0, 1 when absent."""
+    if 'scale' not in sec.data:
+        return 1.0
+    value = finite_number(sec.source, sec.key('scale'), sec.raw('scale'))
+    if not value > 0.0:
+        raise ConfigError(sec.source, sec.key('scale'), f'must be > 0, got {value}')
+    return value
+
+
+def _times(values, scale):
+    """A list of numbers times `scale`; anything else unchanged, for TermSet to refuse."""
+    if isinstance(values, (list, tuple)) and all(
+            isinstance(v, (int, float)) and not isinstance(v, bool) for v in values):
+        return [v * scale for v in values]
+    return values

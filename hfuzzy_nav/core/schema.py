@@ -6,6 +6,10 @@ checks on live retunes, and the README's parameter tables.
 A name may hold placeholders in braces for a family of keys whose names
 come from a file (`steering.inputs.{input}.terms.{term}`: the terms a
 preset defines); `{input}` matches one dotted part.
+
+A number may also carry `tune`, the (low, high) range `hfuzzy-nav tune`
+searches (inside the parameter's own range; `tune_log` samples it on a log
+scale, for gains that may span decades): the schema marks what is tunable.
 """
 import difflib
 import math
@@ -31,12 +35,47 @@ class Param:
     choices: tuple = None
     length: int = None           # arrays of a fixed length
     read_only: bool = False      # set at start-up only
+    tune: tuple = None           # (low, high): the range `hfuzzy-nav tune` searches
+    tune_log: bool = False       # search `tune` on a log scale (low > 0)
 
     def __post_init__(self):
         if self.kind not in KINDS:
             raise ValueError(f'{self.name}: unknown kind {self.kind!r}')
         if self.default is not FROM_FILE:
             self.check(self.default, 'schema')
+        if self.tune is not None:
+            self._check_tune()
+        elif self.tune_log:
+            raise ValueError(f'{self.name}: tune_log without a tune range')
+
+    @property
+    def tunable(self):
+        return self.tune is not None
+
+    def _check_tune(self):
+        """A tune range is a schema bug unless it is (low, high), low < high, inside
+        the parameter's own range, of a number that is not start-up only."""
+        if self.kind not in ('double', 'integer') or self.read_only:
+            raise ValueError(f'{self.name}: only live numbers can be tuned')
+        if not (isinstance(self.tune, tuple) and len(self.tune) == 2):
+            raise ValueError(f'{self.name}: tune must be (low, high), got {self.tune!r}')
+        lo, hi = self.tune
+        if not lo < hi:
+            raise ValueError(f'{self.name}: tune low {lo} must be below high {hi}')
+        for bound in (lo, hi):
+            try:
+                self.check(bound, 'schema')
+            except ConfigError as exc:
+                raise ValueError(f'{self.name}: tune range {self.tune} leaves the parameter\'s '
+                                 f'range {self.range_text()}: {exc}') from None
+        if self.tune_log and lo <= 0:
+            raise ValueError(f'{self.name}: a log tune range needs low > 0, got {lo}')
+
+    def tune_text(self):
+        """The tune range as text, or '' for a parameter that is not tuned."""
+        if self.tune is None:
+            return ''
+        return f'[{_fmt(self.tune[0])}, {_fmt(self.tune[1])}]' + (' log' if self.tune_log else '')
 
     @property
     def is_family(self):

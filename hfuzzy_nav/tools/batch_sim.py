@@ -93,24 +93,50 @@ def scenario_table(scenario, ts):
     return table
 
 
-def simulate_batch(cases, max_lanes=MAX_LANES):
-    """BatchResult of every RunInputs in `cases`, in their order."""
+SPLIT_BY_VALUES_LANES = 200   # lanes of one preset object that earn a batch of their own
+
+
+def plan_batches(cases, max_lanes=MAX_LANES, workers=1):
+    """Lists of case indices, each one lockstep batch. Cases group by
+    structure; a group splits by preset object when every such part has
+    SPLIT_BY_VALUES_LANES lanes (shared values take a cheaper path), then
+    into at most max_lanes lanes, and into `workers` parts of equal size."""
+    groups = {}
+    for i, case in enumerate(cases):
+        groups.setdefault((structure_key(case.preset), case.plant.plant_step_s), []).append(i)
+    batches = []
+    for indices in groups.values():
+        by_preset = {}
+        for i in indices:
+            by_preset.setdefault(id(cases[i].preset), []).append(i)
+        parts = (list(by_preset.values())
+                 if min(map(len, by_preset.values())) >= SPLIT_BY_VALUES_LANES else [indices])
+        for part in parts:
+            size = min(max_lanes, -(-len(part) // workers))
+            batches.extend(part[lo:lo + size] for lo in range(0, len(part), size))
+    return batches
+
+
+def simulate_batch(cases, max_lanes=MAX_LANES, workers=1):
+    """BatchResult of every RunInputs in `cases`, in their order. With
+    workers > 1 the batches run in that many processes (fork)."""
     t0 = time.perf_counter()
     cases = list(cases)
     if not _BATCH:
         return _scalar_fallback(cases, t0)
     metrics = [None] * len(cases)
     sat = np.zeros(len(cases))
-    groups = {}
-    for i, case in enumerate(cases):
-        key = (structure_key(case.preset), case.plant.plant_step_s)
-        groups.setdefault(key, []).append(i)
-    for indices in groups.values():
-        for lo in range(0, len(indices), max_lanes):
-            part = indices[lo:lo + max_lanes]
-            m, s = run_lanes([cases[i] for i in part])
-            for i, mi, si in zip(part, m, s):
-                metrics[i], sat[i] = mi, si
+    batches = plan_batches(cases, max_lanes, workers)
+    jobs = [[cases[i] for i in b] for b in batches]
+    if workers > 1 and len(jobs) > 1:
+        import multiprocessing
+        with multiprocessing.get_context('fork').Pool(min(workers, len(jobs))) as pool:
+            results = pool.map(run_lanes, jobs, chunksize=1)
+    else:
+        results = [run_lanes(job) for job in jobs]
+    for part, (m, s) in zip(batches, results):
+        for i, mi, si in zip(part, m, s):
+            metrics[i], sat[i] = mi, si
     sim_s = sum(m['sim_duration_s'] for m in metrics)
     return BatchResult(metrics, sat, time.perf_counter() - t0, sim_s)
 
@@ -197,7 +223,10 @@ def run_lanes(cases):
     for g, tid in enumerate(order):
         t = unique[tid]
         lanes = np.nonzero(g_of == g)[0]
-        x, y, th, v, w = (logs[c, :t.n][:, lanes].T for c in range(5))
+        if lanes.size == n_lanes:       # one scenario: views, no copies
+            x, y, th, v, w = (logs[c, :t.n].T for c in range(5))
+        else:
+            x, y, th, v, w = (logs[c, :t.n][:, lanes].T for c in range(5))
         for lane, m in zip(lanes, tracking_metrics_batch(t.times, x, y, th, v, w, t.sampled)):
             metrics[lane] = m
     return metrics, sat_count / n_lane

@@ -240,6 +240,45 @@ def real_time_factors():
     return out
 
 
+BATCH_LANES = (1_000, 10_000)
+
+
+def batch_cases(n, scenario='s_curve', controller='paper'):
+    """n lanes of one scenario and preset, each on a plant of its own: payload
+    0 to 50 kg and Coulomb friction 0.5 to 1.0 N m spread over the lanes."""
+    import dataclasses
+    from sim_plant.robot import load_robot
+    from hfuzzy_nav.tools.simulate import RunInputs
+    sc = load_scenario(scenario)
+    preset = load_preset(controller)
+    robot = load_robot()
+    plant = load_robot(overrides=sc.plant_overrides)
+    return [RunInputs(sc, preset, robot, dataclasses.replace(
+        plant, payload_kg=50.0 * k / max(1, n - 1), coulomb_friction_Nm=0.5 + 0.5 * ((k * 7) % n) / n))
+        for k in range(n)]
+
+
+def batch_figures(lane_counts=BATCH_LANES, workers=2):
+    """Aggregate simulated seconds per wall second of simulate_batch (the
+    whole call: building the plants, the loop, the metrics), on `workers`
+    processes and on one, against the scalar loop on the same case."""
+    from hfuzzy_nav.tools.batch_sim import simulate_batch
+    out = {'batch_sim_real_time_factor': {}, 'batch_sim_real_time_factor_1_process': {},
+           'batch_sim_workers': workers}
+    for n in lane_counts:
+        cases = batch_cases(n)
+        out['batch_sim_real_time_factor'][str(n)] = simulate_batch(cases, workers=workers).real_time_factor
+        out['batch_sim_real_time_factor_1_process'][str(n)] = simulate_batch(cases).real_time_factor
+    one = batch_cases(1)[0]
+    out['scalar_sim_real_time_factor'] = max(
+        run_closed_loop(one.scenario, one.preset, one.robot, one.plant).metrics['real_time_factor']
+        for _ in range(3))
+    top = str(max(lane_counts))
+    out['batch_sim_speedup_vs_scalar'] = (out['batch_sim_real_time_factor'][top]
+                                          / out['scalar_sim_real_time_factor'])
+    return out
+
+
 def graph_figures(duration_s=60.0, log_dir=None):
     from hfuzzy_nav.tools.launcher import Launch
     launch = Launch('s_curve', duration_s=duration_s, log_dir=log_dir, progress=lambda m: None)
@@ -320,7 +359,7 @@ def recorder_sweep(rates_hz=(1000.0, 2000.0, 5000.0, 10000.0), seconds=4.0):
     return out
 
 
-def bench_compute(graph=True, graph_duration_s=60.0, progress=print):
+def bench_compute(graph=True, graph_duration_s=60.0, progress=print, batch_lanes=BATCH_LANES):
     figures = {}
     progress('fuzzy steering: scalar, numpy batch, simpful ...')
     figures.update(fuzzy_figures())
@@ -330,6 +369,8 @@ def bench_compute(graph=True, graph_duration_s=60.0, progress=print):
     rtf = real_time_factors()
     figures['real_time_factors'] = rtf
     figures['s_curve_real_time_factor'] = rtf['s_curve']
+    progress(f'batch simulator: {" and ".join(f"{n:,}" for n in batch_lanes)} lanes of the s_curve ...')
+    figures.update(batch_figures(batch_lanes))
     if graph:
         progress(f'node graph: {graph_duration_s:.0f} s of the s_curve at 100 Hz over DDS ...')
         figures.update(graph_figures(graph_duration_s))
@@ -342,7 +383,7 @@ def bench_compute(graph=True, graph_duration_s=60.0, progress=print):
 
 TARGETS = (('fs_scalar_us', '<=', 3.0), ('speedup_vs_simpful', '>=', 300.0),
            ('fs_batch_us', '<=', 0.2), ('s_curve_real_time_factor', '>=', 300.0),
-           ('graph_latency_p99_ms', '<=', 5.0))
+           ('batch_sim_real_time_factor_10000', '>=', 30_000.0), ('graph_latency_p99_ms', '<=', 5.0))
 
 
 def format_compute(f):
@@ -366,9 +407,18 @@ def format_compute(f):
         for t in f.get('recorder_trials', []):
             lines.append(f"    offered {t['offered_hz']:7.0f}/s: kept {t['recorder_recorded']} of "
                          f"{t['recorder_sent']} ({t['recorder_msgs_per_s']:.0f}/s)")
+    if f.get('batch_sim_real_time_factor'):
+        for n, r in f['batch_sim_real_time_factor'].items():
+            one = f['batch_sim_real_time_factor_1_process'][n]
+            lines.append(f"  batch simulator, {int(n):>6,} lanes {r:8.0f}x real time on {f['batch_sim_workers']} "
+                         f"processes, {one:.0f}x on 1 (s_curve, a plant per lane)")
+        lines.append(f"  batch vs scalar loop (same case) {f['batch_sim_speedup_vs_scalar']:.0f}x "
+                     f"(scalar {f['scalar_sim_real_time_factor']:.0f}x real time)")
     lines.append('  targets:')
     for key, op, target in TARGETS:
         v = f.get(key)
+        if key.startswith('batch_sim_real_time_factor_'):
+            v = (f.get('batch_sim_real_time_factor') or {}).get(key.rsplit('_', 1)[1])
         ok = None if v is None else (v <= target if op == '<=' else v >= target)
         mark = 'n/a' if ok is None else 'met' if ok else 'MISSED'
         lines.append(f'    {key} {op} {target}: {num(v, ".3g")} ({mark})')
@@ -383,13 +433,16 @@ def control_command(out_dir):
         print(f'written: {p}')
 
 
-def compute_command(out_dir, json_path=None, graph=True, graph_duration_s=60.0):
+def compute_command(out_dir, json_path=None, graph=True, graph_duration_s=60.0,
+                    batch_lanes=BATCH_LANES):
     """`hfuzzy-nav bench compute`: the figures, printed and written as .json and .txt."""
     from hfuzzy_nav.core.errors import HfuzzyError
     from hfuzzy_nav.tools.result_files import write_json
     if not 1.0 <= graph_duration_s <= 3600.0:
         raise HfuzzyError(f'--graph-duration: must be in [1, 3600] s, got {graph_duration_s}')
-    figures = bench_compute(graph=graph, graph_duration_s=graph_duration_s)
+    if not all(1 <= n <= 100_000 for n in batch_lanes):
+        raise HfuzzyError(f'--batch-lanes: each must be in [1, 100000], got {batch_lanes}')
+    figures = bench_compute(graph=graph, graph_duration_s=graph_duration_s, batch_lanes=batch_lanes)
     text = format_compute(figures)
     print(text)
     out = Path(json_path or f'{out_dir}/compute.json')
