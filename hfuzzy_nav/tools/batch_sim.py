@@ -29,6 +29,7 @@ except ImportError:
 __all__ = ['BatchResult', 'RunInputs', 'simulate_batch', 'saturated_fraction']
 
 MAX_LANES = 10_000        # per lockstep batch: the logs take 40 bytes per lane and sample
+LOG_BLOCK = 32            # samples logged step-major, then moved lane-major in one copy
 
 
 @dataclass
@@ -112,6 +113,8 @@ def plan_batches(cases, max_lanes=MAX_LANES, workers=1):
         parts = (list(by_preset.values())
                  if min(map(len, by_preset.values())) >= SPLIT_BY_VALUES_LANES else [indices])
         for part in parts:
+            # Lanes of one plant side by side: the plant steps each run of them with one dgemm.
+            part = sorted(part, key=lambda i: (hash(cases[i].plant), i))
             size = min(max_lanes, -(-len(part) // workers))
             batches.extend(part[lo:lo + size] for lo in range(0, len(part), size))
     return batches
@@ -199,7 +202,8 @@ def run_lanes(cases):
     supply = np.array([r.supply_voltage_V for r in robots])
     velocity = make_batch_velocity_controller(presets, supply, [r.wheel_radius_m for r in robots],
                                               [r.half_track_m for r in robots])
-    logs = np.empty((5, n_max, n_lanes))
+    logs = np.empty((5, n_lanes, n_max))      # lane-major: the metrics read rows
+    block = np.empty((LOG_BLOCK, 5, n_lanes))  # step-major, moved into logs a block at a time
     sat_count = np.zeros(n_lanes)
     for k in range(n_max):
         left, right = encoders.read(plant.left_wheel_rad, plant.right_wheel_rad)
@@ -213,20 +217,23 @@ def run_lanes(cases):
         else:
             v_d, w_d = r.v, r.w
         u_l, u_r = velocity.step(v_d, w_d, v_m, w_m)
-        logs[0, k], logs[1, k], logs[2, k] = plant.x_m, plant.y_m, plant.theta_rad
-        logs[3, k], logs[4, k] = plant.v_mps, plant.w_radps
+        row = block[k % LOG_BLOCK]
+        row[0], row[1], row[2], row[3], row[4] = (plant.x_m, plant.y_m, plant.theta_rad,
+                                                  plant.v_mps, plant.w_radps)
+        if k % LOG_BLOCK == LOG_BLOCK - 1 or k == n_max - 1:
+            k0 = k - k % LOG_BLOCK
+            logs[:, :, k0:k + 1] = block[:k + 1 - k0].transpose(1, 2, 0)
         at_supply = (np.abs(u_l) >= supply) | (np.abs(u_r) >= supply)
         sat_count += at_supply & (k < n_lane)
-        for _ in range(substeps):
-            plant.step(u_l, u_r)
+        plant.step(u_l, u_r, substeps=substeps)
     metrics = [None] * n_lanes
     for g, tid in enumerate(order):
         t = unique[tid]
         lanes = np.nonzero(g_of == g)[0]
         if lanes.size == n_lanes:       # one scenario: views, no copies
-            x, y, th, v, w = (logs[c, :t.n].T for c in range(5))
+            x, y, th, v, w = (logs[c, :, :t.n] for c in range(5))
         else:
-            x, y, th, v, w = (logs[c, :t.n][:, lanes].T for c in range(5))
+            x, y, th, v, w = (logs[c, lanes, :t.n] for c in range(5))
         for lane, m in zip(lanes, tracking_metrics_batch(t.times, x, y, th, v, w, t.sampled)):
             metrics[lane] = m
     return metrics, sat_count / n_lane
