@@ -311,6 +311,15 @@ def draw_plant(draw, scenario=None):
 
 # ---------------------------------------------------------------- runs
 
+def _shown_path(source):
+    """A path under the package root as config/..., so reports do not carry this machine's paths."""
+    from pathlib import Path
+    try:
+        return str(Path(source).resolve().relative_to(config_dir().parent))
+    except ValueError:
+        return str(source)
+
+
 def monte_carlo(n, seed, controllers=CONTROLLERS, spec=None, progress=True):
     """Every controller on the same n draws, in one simulate_batch call: {'rows':
     [{controller, draw, scenario, metrics, saturated_fraction}], 'summary': summarize(rows),
@@ -344,7 +353,7 @@ def monte_carlo(n, seed, controllers=CONTROLLERS, spec=None, progress=True):
              'saturated_fraction': float(s)}
             for (c, d), m, s in zip(keys, batch.metrics, batch.saturated_fraction)]
     summary = summarize(rows, controllers)
-    return {'n': n, 'seed': seed, 'distributions': spec.source, 'spec': spec.values,
+    return {'n': n, 'seed': seed, 'distributions': _shown_path(spec.source), 'spec': spec.values,
             'controllers': list(controllers), 'wall_time_s': time.perf_counter() - t0,
             'batch_wall_time_s': batch.wall_time_s, 'simulated_s': batch.simulated_s,
             'summary': summary, 'draws': draws, 'rows': rows}
