@@ -16,15 +16,11 @@ import numpy as np
 from hfuzzy_nav.core.batch_control import (BatchDeadReckoning, RefSample, make_batch_steering,
                                            make_batch_velocity_controller, structure_key)
 from hfuzzy_nav.core.reference import PathReference, SampledReference
-from hfuzzy_nav.tools.simulate import LOG_COLUMNS, RunInputs, run_closed_loop
+from hfuzzy_nav.core.batch_metrics import tracking_metrics_batch
+from hfuzzy_nav.tools.simulate import RunInputs
+from sim_plant.batch_dynamics import BatchPlant
+from sim_plant.batch_encoders import BatchEncoders
 from sim_plant.dynamics import PlantState
-try:   # TEMPORARY while the batch parts are written: scalar fallback
-    from hfuzzy_nav.core.batch_metrics import tracking_metrics_batch
-    from sim_plant.batch_dynamics import BatchPlant
-    from sim_plant.batch_encoders import BatchEncoders
-    _BATCH = True
-except ImportError:
-    _BATCH = False
 
 __all__ = ['BatchResult', 'RunInputs', 'simulate_batch', 'saturated_fraction']
 
@@ -125,8 +121,6 @@ def simulate_batch(cases, max_lanes=MAX_LANES, workers=1):
     workers > 1 the batches run in that many processes (fork)."""
     t0 = time.perf_counter()
     cases = list(cases)
-    if not _BATCH:
-        return _scalar_fallback(cases, t0)
     metrics = [None] * len(cases)
     sat = np.zeros(len(cases))
     batches = plan_batches(cases, max_lanes, workers)
@@ -142,19 +136,6 @@ def simulate_batch(cases, max_lanes=MAX_LANES, workers=1):
             metrics[i], sat[i] = mi, si
     sim_s = sum(m['sim_duration_s'] for m in metrics)
     return BatchResult(metrics, sat, time.perf_counter() - t0, sim_s)
-
-
-def _scalar_fallback(cases, t0):
-    metrics, sat, sim_s = [], [], 0.0
-    c = LOG_COLUMNS.index
-    for case in cases:
-        run = run_closed_loop(case.scenario, case.preset, case.robot, case.plant)
-        m = dict(run.metrics, wall_time_s=None, real_time_factor=None)
-        metrics.append(m)
-        sat.append(saturated_fraction(run.log[:, c('left_V')], run.log[:, c('right_V')],
-                                      case.robot.supply_voltage_V))
-        sim_s += m['sim_duration_s']
-    return BatchResult(metrics, np.array(sat), time.perf_counter() - t0, sim_s)
 
 
 def _check_step(ts, plant_step_s):

@@ -16,7 +16,7 @@ from hfuzzy_nav.core.presets import BUILTIN_PRESETS, load_preset
 from hfuzzy_nav.core.scenarios import builtin_scenarios, load_scenario
 from hfuzzy_nav.tools.simulate import run_closed_loop
 
-CONTROLLERS = BUILTIN_PRESETS   # paper, enhanced, kanayama, pure_pursuit
+CONTROLLERS = BUILTIN_PRESETS   # paper, paper_fitted, enhanced, kanayama, pure_pursuit
 
 
 def perturbations(base):

@@ -27,7 +27,7 @@ from hfuzzy_nav.core.errors import ConfigError, HfuzzyError
 from hfuzzy_nav.core.metrics import METRIC_KEYS
 from hfuzzy_nav.core.presets import load_preset
 from hfuzzy_nav.core.scenarios import builtin_scenarios, load_scenario
-from hfuzzy_nav.core.schema import Param, Schema, unflatten
+from hfuzzy_nav.core.schema import Param, Schema
 from hfuzzy_nav.tools.bench import CONTROLLERS
 
 MAX_DRAWS = 100_000
