@@ -61,8 +61,10 @@ def cmd_bench(args):
     from hfuzzy_nav.tools import bench
     if args.bench_command == 'control' and args.monte_carlo is not None:
         from hfuzzy_nav.tools.monte_carlo import monte_carlo_command
-        monte_carlo_command(args.monte_carlo, args.seed, args.out)
+        monte_carlo_command(args.monte_carlo, 1 if args.seed is None else args.seed, args.out)
     elif args.bench_command == 'control':
+        if args.seed is not None:
+            raise HfuzzyError('--seed: only with --monte-carlo (the matrix draws nothing)')
         bench.control_command(args.out)
     elif args.bench_command == 'faults':
         bench.faults_command(args.out)
@@ -200,7 +202,7 @@ def build_parser():
     q.add_argument('--out', default='bench', help='directory for the table, JSON and plot')
     q.add_argument('--monte-carlo', type=int, metavar='N', help='instead: every controller on '
                    'the same N random plants of config/monte_carlo.yaml (monte_carlo.md/.json/.png)')
-    q.add_argument('--seed', type=int, default=1, metavar='S',
+    q.add_argument('--seed', type=int, metavar='S',
                    help='seed of the --monte-carlo draws (default 1)')
     q = bench_sub.add_parser('compute', help='fuzzy evaluation, plant step, real-time factors, '
                              'graph latency, recorder throughput')
@@ -230,9 +232,11 @@ def build_parser():
     q = bench_sub.add_parser('tuned', help='paper, enhanced, kanayama and pure_pursuit each '
                              'tuned with the same budget, then compared on held-out scenarios, '
                              'every perturbation and Monte-Carlo plants (tuned.md/.json)')
-    q.add_argument('--out', default='bench', help='directory for tuned.md/.json and tuned/')
+    q.add_argument('--out', default='bench', help='directory for tuned.md/.json, '
+                   'tuned_convergence.png and tuned/ (default bench)')
     q.add_argument('--trials', type=int, default=64, help='trials per controller (default 64)')
-    q.add_argument('--seed', type=int, default=0, help='TPE seed, the same for every controller')
+    q.add_argument('--seed', type=int, default=0, help='TPE seed, the same for every controller '
+                   '(default 0)')
     q.add_argument('--batch', type=int, default=8, help='trials asked per round (default 8)')
     _cluster_arguments(q)
     q.add_argument('--draws', type=int, default=24, help='Monte-Carlo plants on the held-out '

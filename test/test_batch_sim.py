@@ -113,3 +113,18 @@ def test_plan_batches_groups_by_structure_and_splits_for_workers():
     assert sorted(map(sorted, batches)) == [[0, 2], [1], [3]]
     assert sorted(map(sorted, plan_batches(cases, workers=2))) == [[0], [1], [2], [3]]
     assert all(len(b) <= 1 for b in plan_batches(cases, max_lanes=1))
+
+
+def test_distinct_plants_in_any_order_split_any_way_equal_scalar_runs():
+    """Lanes reordered by plant, split by max_lanes and over two processes: each result
+    still belongs to its own case."""
+    sets = [[], ['plant.payload_kg=40'], ['plant.coulomb_friction_Nm=1.4'],
+            ['plant.payload_kg=20', 'plant.slope_rad=0.04']]
+    cases = [load_run_inputs(sc, 'enhanced', sets[k % len(sets)])
+             for k, sc in enumerate(['circle', 'left_turn', 's_curve', 'left_turn', 'circle',
+                                     's_curve', 'left_turn'])]
+    result = simulate_batch(cases, max_lanes=2, workers=2)
+    for case, m in zip(cases, result.metrics):
+        s = simulate(case).metrics
+        for key in METRES:
+            assert m[key] == pytest.approx(s[key], abs=1e-6), (case.scenario.name, key)

@@ -109,8 +109,12 @@ def plan_batches(cases, max_lanes=MAX_LANES, workers=1):
         parts = (list(by_preset.values())
                  if min(map(len, by_preset.values())) >= SPLIT_BY_VALUES_LANES else [indices])
         for part in parts:
-            # Lanes of one plant side by side: the plant steps each run of them with one dgemm.
-            part = sorted(part, key=lambda i: (hash(cases[i].plant), i))
+            # Lanes of one plant side by side (the plant steps each run of them with one dgemm),
+            # plants in the order they first appear: the same on every run and machine.
+            first = {}
+            for i in part:
+                first.setdefault(cases[i].plant, len(first))
+            part = sorted(part, key=lambda i: (first[cases[i].plant], i))
             size = min(max_lanes, -(-len(part) // workers))
             batches.extend(part[lo:lo + size] for lo in range(0, len(part), size))
     return batches

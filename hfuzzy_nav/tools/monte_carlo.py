@@ -313,7 +313,6 @@ def draw_plant(draw, scenario=None):
 
 def _shown_path(source):
     """A path under the package root as config/..., so reports do not carry this machine's paths."""
-    from pathlib import Path
     try:
         return str(Path(source).resolve().relative_to(config_dir().parent))
     except ValueError:
@@ -347,7 +346,7 @@ def monte_carlo(n, seed, controllers=CONTROLLERS, spec=None, progress=True):
             keys.append((c, d))
     if progress:
         print(f'monte carlo: {len(cases)} runs ({len(controllers)} controllers x {n} draws) in one '
-              'batch ...', file=sys.stderr, flush=True)
+              'simulate_batch call ...', file=sys.stderr, flush=True)
     batch = simulate_batch(cases)
     rows = [{'controller': c, 'draw': d['draw'], 'scenario': d['scenario'], 'metrics': m,
              'saturated_fraction': float(s)}

@@ -32,10 +32,7 @@ def monte_carlo_draws(n):
     """(draws, note): `n` Monte-Carlo plants on the held-out scenarios, or (None, why not)."""
     if n == 0:
         return None, 'not run (--draws 0)'
-    try:
-        from hfuzzy_nav.tools.monte_carlo import default_spec_file, draw_cases, load_spec
-    except ImportError:   # HOOK: tools/monte_carlo.py (draw_cases(n, seed)) not installed
-        return None, 'not run: hfuzzy_nav.tools.monte_carlo (draw_cases) is not available'
+    from hfuzzy_nav.tools.monte_carlo import default_spec_file, draw_cases, load_spec
     from hfuzzy_nav.core.config import load_yaml
     data = load_yaml(default_spec_file())
     data['scenario'] = dict(data.get('scenario') or {}, choices=list(HELD_OUT))
@@ -244,7 +241,7 @@ def tuned_command(out_dir='bench', trials=DEFAULT_TRIALS, seed=0, batch=tuning.D
                   workers=tuning.DEFAULT_WORKERS, scheduler=None, draws=DEFAULT_DRAWS,
                   per_task=tuning.DEFAULT_PER_TASK):
     """`hfuzzy-nav bench tuned`: OUT/tuned.md, tuned.json, tuned_convergence.png, and the
-    tuned presets (and their studies) in OUT/tuned/."""
+    tuned presets in OUT/tuned/."""
     from hfuzzy_nav.tools.result_files import write_json, write_text
     say = lambda text: print(text, file=sys.stderr, flush=True)   # noqa: E731
     result = tuned_comparison(trials, seed, batch, workers, scheduler, draws, say, per_task)

@@ -199,7 +199,7 @@ def dask_client(workers=DEFAULT_WORKERS, scheduler=None):
     if scheduler:
         try:
             client = Client(scheduler, timeout='60s')
-        except (OSError, TimeoutError) as exc:
+        except (OSError, TimeoutError, ValueError) as exc:
             raise HfuzzyError(f'--scheduler {scheduler}: cannot connect: {exc}') from None
         try:
             yield client
@@ -239,6 +239,15 @@ def _suggest(trial, key, param):
     return trial.suggest_float(key, lo, hi, log=param.tune_log)
 
 
+def check_seed(seed):
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 32:
+        raise HfuzzyError(f'--seed: must be an integer in [0, 2^32 - 1], got {seed}')
+
+
+def _num(value, fmt='.5f'):
+    return 'n/a' if value is None else format(value, fmt)
+
+
 def untuned_values(preset, keys):
     """{key: the preset's value} of the tunable keys (a term-set scale it leaves out: 1)."""
     return {key: preset.values.get(key, 1.0 if key.endswith('.scale') else None) for key, _ in keys}
@@ -256,8 +265,7 @@ def run_study(client, preset_name, scenarios=DEFAULT_SCENARIOS, cases=DEFAULT_CA
     check_count(trials, '--trials', MAX_TRIALS)
     check_count(batch, '--batch', MAX_BATCH)
     check_count(per_task, '--per-task', MAX_BATCH)
-    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < 2 ** 32:
-        raise HfuzzyError(f'--seed: must be an integer in [0, 2^32 - 1], got {seed}')
+    check_seed(seed)
     scenarios = check_scenarios(scenarios)
     cases = [name for name, _ in case_overrides(cases, robot_file)]
     if not cases:
@@ -321,6 +329,11 @@ def run_study(client, preset_name, scenarios=DEFAULT_SCENARIOS, cases=DEFAULT_CA
         untuned_value = client.submit(evaluate_trials, [base_data], scenarios, cases, robot_file,
                                       [f'{base.name} untuned']).result()[0]['value']
     tuned_data = deep_merge(base_data, unflatten(best['params']))
+    if untuned_value is not None and best['value'] > untuned_value:
+        # Only when the untuned values lie outside the ranges (trial 0 was not the untuned preset).
+        say(f'tune {base.name}: WARNING: no trial beat the untuned preset ({best["value"]:.5f} '
+            f'against {untuned_value:.5f}): its values lie outside the tune ranges; the best '
+            'trial is written all the same, compare before using it')
     return {
         'preset': base.name, 'base_file': str(base_path), 'objective': OBJECTIVE,
         'saturation_penalty_m': SATURATION_PENALTY_M, 'scenarios': scenarios, 'cases': cases,
@@ -436,7 +449,7 @@ def tuned_preset_text(record, path):
     doc = {'extends': rel,
            'description': f"{record['preset']} tuned by hfuzzy-nav tune (seed {record['seed']}, "
                           f"{record['trials']} trials, objective {best['value']:.5f} against "
-                          f"{record['untuned_value']:.5f} untuned)"}
+                          f"{_num(record['untuned_value'])} untuned)"}
     doc.update(unflatten(best['params']))
     head = [f"# Written by `hfuzzy-nav tune --preset {record['preset']}` "
             f"(hfuzzy_nav/tools/tuning.py): the base preset with the best trial's values.",
@@ -444,7 +457,7 @@ def tuned_preset_text(record, path):
             f"# over scenarios {', '.join(record['scenarios'])} x cases "
             f"{', '.join(record['cases'])}.",
             f"# Best: trial {best['number']} of {record['trials']}, {best['value']:.6g} "
-            f"(untuned {record['untuned_value']:.6g}); TPE seed {record['seed']}, rounds of "
+            f"(untuned {_num(record['untuned_value'], '.6g')}); TPE seed {record['seed']}, rounds of "
             f"{record['batch']}.", '']
     return '\n'.join(head) + yaml.safe_dump(doc, sort_keys=False, default_flow_style=False)
 
@@ -508,12 +521,17 @@ def tune_command(preset, robot_file=None, scenarios=DEFAULT_SCENARIOS, cases=DEF
     case_overrides(eval_cases, robot_file, '--eval-cases')
     check_count(trials, '--trials', MAX_TRIALS)
     check_count(batch, '--batch', MAX_BATCH)
+    check_count(per_task, '--per-task', MAX_BATCH)
+    check_seed(seed)
     name = Path(preset_path(preset, '--preset')).stem
     out = Path(out or f'out/tune/{name}')
     t0 = time.perf_counter()
     with dask_client(workers, scheduler) as client:
         record = run_study(client, preset, scenarios, cases, trials, batch, seed, robot_file, say,
                            per_task)
+        # The study is kept before anything else can fail.
+        write_tuned_preset(record, out / f'{name}_tuned.yaml')
+        write_json(out / 'study.json', public(record))
         say(f'held-out evaluation: {len(eval_scenarios)} scenarios x {len(eval_cases)} cases, '
             'untuned and tuned ...')
         ev = evaluate_on(client, {'untuned': record['base_data'], 'tuned': record['tuned_data']},
@@ -530,14 +548,14 @@ def tune_command(preset, robot_file=None, scenarios=DEFAULT_SCENARIOS, cases=DEF
     head = (f'# hfuzzy-nav tune --preset {name}\n\nObjective (minimised): {OBJECTIVE}.\n'
             f"Tuned on {', '.join(record['scenarios'])} x {', '.join(record['cases'])}: "
             f"{trials} trials (seed {seed}, rounds of {batch}); best {record['best']['value']:.5f} "
-            f"(trial {record['best']['number']}) against {record['untuned_value']:.5f} untuned; "
+            f"(trial {record['best']['number']}) against {_num(record['untuned_value'])} untuned; "
             f"{record['trials_per_s']:.2f} trials/s measured on {record['cluster']}.\n\n")
     md_path, json_path = out / 'evaluation.md', out / 'study.json'
     write_text(md_path, head + md)
     write_json(json_path, public(record))
     print(f'objective: {OBJECTIVE}')
     print(f"best {record['best']['value']:.5f} (trial {record['best']['number']} of {trials}), "
-          f"untuned {record['untuned_value']:.5f}; {record['failed_trials']} failed trials")
+          f"untuned {_num(record['untuned_value'])}; {record['failed_trials']} failed trials")
     print(f"{record['trials_per_s']:.2f} trials/s ({trials} trials in {record['wall_time_s']:.1f} s "
           f"on {record['cluster']})")
     for k, v in record['best']['params'].items():
