@@ -122,7 +122,7 @@ def plan_batches(cases, max_lanes=MAX_LANES, workers=1):
 
 def simulate_batch(cases, max_lanes=MAX_LANES, workers=1):
     """BatchResult of every RunInputs in `cases`, in their order. With
-    workers > 1 the batches run in that many processes (fork)."""
+    workers > 1 the batches run in that many processes."""
     t0 = time.perf_counter()
     cases = list(cases)
     metrics = [None] * len(cases)
@@ -130,8 +130,12 @@ def simulate_batch(cases, max_lanes=MAX_LANES, workers=1):
     batches = plan_batches(cases, max_lanes, workers)
     jobs = [[cases[i] for i in b] for b in batches]
     if workers > 1 and len(jobs) > 1:
+        # forkserver, not fork: the caller may hold threads (DDS, BLAS) whose locks a
+        # plain fork copies held, and a forked child then hangs on them.
         import multiprocessing
-        with multiprocessing.get_context('fork').Pool(min(workers, len(jobs))) as pool:
+        context = multiprocessing.get_context('forkserver')
+        context.set_forkserver_preload(['hfuzzy_nav.tools.batch_sim'])
+        with context.Pool(min(workers, len(jobs))) as pool:
             results = pool.map(run_lanes, jobs, chunksize=1)
     else:
         results = [run_lanes(job) for job in jobs]
