@@ -524,7 +524,7 @@ def monte_carlo_command(n, seed, out_dir, controllers=CONTROLLERS, spec=None):
     out = Path(out_dir)
     paths = [out / 'monte_carlo.md', out / 'monte_carlo.json']
     write_text(paths[0], '# hfuzzy-nav bench control --monte-carlo\n\n' + md)
-    write_json(paths[1], result)
+    write_json(paths[1], result, compact=True)   # 5,000 rows: 5 MB indented
     paths.append(monte_carlo_plot(result, out / 'monte_carlo.png'))
     print(md)
     print(f"wall time: {result['wall_time_s']:.1f} s (simulate_batch "

@@ -18,10 +18,13 @@ def _clean(value):
     return value
 
 
-def write_json(path, data):
+def write_json(path, data, compact=False):
+    """`data` as JSON (NaN and inf as null); compact: on one line, for files of many rows."""
     try:
         Path(path).parent.mkdir(parents=True, exist_ok=True)
-        Path(path).write_text(json.dumps(_clean(data), indent=2) + '\n')
+        text = (json.dumps(_clean(data), separators=(',', ':')) if compact
+                else json.dumps(_clean(data), indent=2))
+        Path(path).write_text(text + '\n')
     except OSError as exc:
         raise HfuzzyError(f'{path}: cannot write: {exc.strerror}') from None
 
