@@ -10,6 +10,8 @@ import math
 
 import numpy as np
 
+from hfuzzy_nav.core import compiled
+
 TWO_PI = 2.0 * math.pi
 
 
@@ -183,6 +185,14 @@ class BatchFuzzySystem:
             self.grids = [g[:cells].copy() for g in self.grids]
         self.centres = [np.array([np.asarray(s.centres[o], dtype=float) for s in systems])
                         for o in range(len(s0.centres))]      # (N, R, C) for the general path
+        self._compiled = None
+        if compiled.AVAILABLE and self.partitions:
+            def terms(t):
+                m = 1 if t.shared else self.n
+                return tuple(np.ascontiguousarray(arr[..., :m]) for arr in (t.lo, t.hi, t.a, t.b, t.c))
+            m = 1 if self.shared else self.n
+            self._compiled = (terms(self.rows), terms(self.columns),
+                              np.ascontiguousarray(np.stack(self.grids).reshape(len(self.grids), m, cells)))
 
     def _weight(self, mi, mj):
         return mi * mj if self.product else np.minimum(mi, mj)
@@ -191,6 +201,11 @@ class BatchFuzzySystem:
         """Crisp outputs, one array per output."""
         if not self.partitions:
             return self._evaluate_all(row_values, column_values)
+        if self._compiled is not None:
+            rows, cols, grids = self._compiled
+            out = np.empty((grids.shape[0], self.n))
+            return tuple(compiled.fuzzy_partitions(row_values, column_values, rows, cols, grids,
+                                                   self.product, out))
         ir, r0, r1 = self.rows.adjacent(row_values)
         ic, c0, c1 = self.columns.adjacent(column_values)
         flat = ir * self.ncols

@@ -27,6 +27,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from scipy.spatial import cKDTree
 
+from hfuzzy_nav.core import compiled
 from hfuzzy_nav.core.metrics import METRIC_KEYS, SETTLING_BAND_M
 from hfuzzy_nav.core.reference import wrap_array
 
@@ -59,6 +60,10 @@ class _Path:
         self.quarter_lmax2 = float(self.seg_len2.max()) / 4.0
         self.tree = cKDTree(np.column_stack([gx, gy]))
         self.scale = float(max(np.abs(gx).max(), np.abs(gy).max(), 1.0))
+
+    def arrays(self):
+        """What compiled.nearest_candidates reads of the path."""
+        return (self.ax, self.ay, self.sx, self.sy, self.seg_len2, self.gth, self.turn_sign)
 
     def candidates_of(self, vertices):
         """Segments touching the given vertices (m, k): (m, 2k), in range."""
@@ -140,6 +145,22 @@ class _Grid:
             if todo.size == 0:
                 break
             todo = self._settle(path, cx[todo], cy[todo], todo, k, r)
+
+    def csr(self):
+        """(start, count, cand): cell c's candidates are cand[start[c]:start[c] + count[c]]
+        (count 0: unsettled), for compiled.nearest_candidates."""
+        start = np.zeros(self.code.size, dtype=np.int64)
+        count = np.zeros(self.code.size, dtype=np.int64)
+        parts, base = [], 0
+        for c in sorted(self.lists):
+            block = self.lists[c]
+            cells = np.flatnonzero(self.code == c)
+            start[cells] = base + self.pos[cells] * block.shape[1]
+            count[cells] = block.shape[1]
+            parts.append(block.ravel())
+            base += block.size
+        cand = np.concatenate(parts).astype(np.int64) if parts else np.zeros(0, dtype=np.int64)
+        return start, count, cand
 
     def _settle(self, path, cx, cy, slots, k, r):
         """Candidates of the cells at slots from their centres' k nearest vertices;
@@ -231,6 +252,13 @@ def nearest_fast(reference, px, py, spacing_m=0.01):
     n = px.size
     grid = _Grid(path, px, py, spacing_m)
     slot = grid.point_slot
+    if compiled.AVAILABLE:
+        out = tuple(np.empty(n) for _ in range(4))
+        settled = np.empty(n, dtype=bool)
+        start, count, cand = grid.csr()
+        compiled.nearest_candidates(px, py, slot, start, count, cand, path.arrays(),
+                                    out + (settled,))
+        return _finish(path, reference, px, py, spacing_m, out, np.flatnonzero(~settled))
     unsettled = len(WIDTHS)
     code = np.full(n, unsettled, dtype=np.int8)
     pos = np.zeros(n, dtype=np.int64)
@@ -262,7 +290,12 @@ def nearest_fast(reference, px, py, spacing_m=0.01):
             rest = np.concatenate(list(pool.map(piece, starts)))
     else:
         rest = np.concatenate([piece(lo) for lo in starts])
-    # Points the grid left: their own k nearest vertices, the same check per point.
+    return _finish(path, reference, px, py, spacing_m, out, rest)
+
+
+def _finish(path, reference, px, py, spacing_m, out, rest):
+    """out completed at the points `rest` the grid left: their own k nearest vertices,
+    the same check per point, and what is left after that, the scalar itself."""
     left = rest[np.isfinite(px[rest]) & np.isfinite(py[rest])]
     for k in POINT_K:
         if left.size == 0:
@@ -297,9 +330,19 @@ def tracking_metrics_batch(t, x, y, theta, v, w, reference, settling_band_m=SETT
     if t.shape != (n,) or any(a.shape != (lanes, n) for a in (y, theta, v, w)):
         raise ValueError(f'expected (L, {t.size}) arrays for {t.size} times')
     rx, ry, _, rv, rw = reference.at_times(t)
-    pos_err = np.hypot(rx - x, ry - y)
     dist, lateral, tangent, turn = (a.reshape(lanes, n)
                                     for a in nearest_fast(reference, x.ravel(), y.ravel()))
+    turn_start = reference.first_turn_time_s()
+    t0 = t[0] if turn_start is None else turn_start
+    duration = float(t[-1] - t[0])
+    if compiled.AVAILABLE:
+        m = compiled.lane_metrics(t, x, y, theta, v, w, *(np.ascontiguousarray(a, dtype=float)
+                                                         for a in (rx, ry, rv, rw)),
+                                  dist, lateral, tangent, turn, t0, settling_band_m)
+        return [_metrics_dict(m[0, i], m[1, i], m[2, i], m[3, i], m[4, i], m[5, i],
+                              None if m[6, i] < 0.0 else float(m[6, i]), m[7, i], m[8, i],
+                              duration) for i in range(lanes)]
+    pos_err = np.hypot(rx - x, ry - y)
     orient = np.abs(wrap_array(theta - tangent))
     outside = -turn * lateral
     turning = turn != 0.0
@@ -308,13 +351,10 @@ def tracking_metrics_batch(t, x, y, theta, v, w, reference, settling_band_m=SETT
     # As max(0.0, m): 0 unless m > 0 (a NaN too).
     overshoot = np.where(has_turn, np.where(worst_outside > 0.0, worst_outside, 0.0),
                          dist.max(axis=1))
-    turn_start = reference.first_turn_time_s()
-    t0 = t[0] if turn_start is None else turn_start
     after = t >= t0
     outside_band = after & (dist > settling_band_m)
     ever = outside_band.any(axis=1)
     last = n - 1 - np.argmax(outside_band[:, ::-1], axis=1)
-    duration = float(t[-1] - t[0])
     pos_max = pos_err.max(axis=1)
     pos_rms = np.sqrt(np.mean(pos_err ** 2, axis=1))
     cross_max = dist.max(axis=1)
@@ -329,19 +369,26 @@ def tracking_metrics_batch(t, x, y, theta, v, w, reference, settling_band_m=SETT
             settling = None   # never settled within the run
         else:
             settling = float(t[last[i] + 1] - t0)
-        m = {
-            'max_position_error_m': float(pos_max[i]),
-            'rms_position_error_m': float(pos_rms[i]),
-            'max_cross_track_error_m': float(cross_max[i]),
-            'max_orientation_error_rad': float(orient_max[i]),
-            'final_position_error_m': float(pos_err[i, -1]),
-            'overshoot_m': float(overshoot[i]),
-            'settling_time_s': settling,
-            'v_rms_error_mps': float(v_rms[i]),
-            'w_rms_error_radps': float(w_rms[i]),
-            'sim_duration_s': duration,
-            'wall_time_s': None,
-            'real_time_factor': None,
-        }
-        out.append({key: m[key] for key in METRIC_KEYS})
+        out.append(_metrics_dict(pos_max[i], pos_rms[i], cross_max[i], orient_max[i],
+                                 pos_err[i, -1], overshoot[i], settling, v_rms[i], w_rms[i],
+                                 duration))
     return out
+
+
+def _metrics_dict(pos_max, pos_rms, cross_max, orient_max, final, overshoot, settling, v_rms,
+                  w_rms, duration):
+    m = {
+        'max_position_error_m': float(pos_max),
+        'rms_position_error_m': float(pos_rms),
+        'max_cross_track_error_m': float(cross_max),
+        'max_orientation_error_rad': float(orient_max),
+        'final_position_error_m': float(final),
+        'overshoot_m': float(overshoot),
+        'settling_time_s': settling,
+        'v_rms_error_mps': float(v_rms),
+        'w_rms_error_radps': float(w_rms),
+        'sim_duration_s': duration,
+        'wall_time_s': None,
+        'real_time_factor': None,
+    }
+    return {key: m[key] for key in METRIC_KEYS}

@@ -1,0 +1,208 @@
+"""Compiled loops over lanes for the batch simulator's hottest numpy paths.
+
+`fuzzy_partitions` is BatchFuzzySystem.evaluate for partition term sets:
+FuzzySystem._evaluate_partitions' formulas (TermSet.adjacent_memberships,
+the four adjacent rules summed rows then columns ascending), one lane at a
+time in a numba loop instead of some forty numpy passes over the lanes.
+Its arithmetic is the scalar's, in the scalar's order, so results agree
+bit for bit with the numpy path (test_compiled pins it).
+
+`nearest_candidates` is the evaluation step of batch_metrics.nearest_fast:
+each point against its grid cell's candidate segments, with
+SampledReference.nearest's formulas, the lowest index winning a tie.
+
+`lane_metrics` is the per-lane reduction of batch_metrics.
+tracking_metrics_batch (maxima, root mean squares, overshoot, settling)
+in one pass over each lane's samples instead of a dozen (L, n) temporaries;
+a NaN propagates through the maxima as through numpy's.
+
+numba is optional: without it `AVAILABLE` is False and the numpy paths run.
+"""
+import math
+import os
+
+import numpy as np
+
+try:
+    import numba
+except ImportError:
+    numba = None
+
+# HFUZZY_NAV_COMPILED=0 runs the numpy paths even where numba is installed.
+AVAILABLE = numba is not None and os.environ.get('HFUZZY_NAV_COMPILED', '1') != '0'
+
+
+def _adjacent(x, lo, hi, a, b, c, col):
+    """(i, mu_i, mu_i+1) of term set column `col` of a, b, c (terms, sets) at x."""
+    x = lo if x < lo else hi if x > hi else x
+    count = b.shape[0]
+    i = -1
+    for t in range(count):        # searchsorted(b, x, 'right') - 1
+        if b[t, col] <= x:
+            i = t
+    if i < 0:
+        i = 0
+    elif i > count - 2:
+        i = count - 2
+    b_lo, c_lo = b[i, col], c[i, col]
+    a_hi, b_hi = a[i + 1, col], b[i + 1, col]
+    mu_lo = (c_lo - x) / (c_lo - b_lo) if x < c_lo else 0.0
+    mu_hi = (x - a_hi) / (b_hi - a_hi) if x > a_hi else 0.0
+    if x < b_lo:
+        mu_lo = 1.0
+    if x > b_hi:
+        mu_hi = 1.0
+    return i, mu_lo, mu_hi
+
+
+def _fuzzy_partitions(rows, cols, r_lo, r_hi, ra, rb, rc, c_lo, c_hi, ca, cb, cc, grids,
+                      product, out):
+    """out[o, k]: output o of lane k's system at (rows[k], cols[k]). Term-set and
+    grid arrays have one column per lane, or one column that every lane shares."""
+    n = rows.shape[0]
+    rs, cs, gs = ra.shape[1] > 1, ca.shape[1] > 1, grids.shape[1] > 1
+    ncols = ca.shape[0]
+    n_out = grids.shape[0]
+    for k in range(n):
+        kr = k if rs else 0
+        kc = k if cs else 0
+        kg = k if gs else 0
+        ir, r0, r1 = _adjacent(rows[k], r_lo[kr], r_hi[kr], ra, rb, rc, kr)
+        ic, c0, c1 = _adjacent(cols[k], c_lo[kc], c_hi[kc], ca, cb, cc, kc)
+        flat = ir * ncols + ic
+        if product:
+            w00, w01, w10, w11 = r0 * c0, r0 * c1, r1 * c0, r1 * c1
+        else:
+            w00 = r0 if r0 < c0 else c0
+            w01 = r0 if r0 < c1 else c1
+            w10 = r1 if r1 < c0 else c0
+            w11 = r1 if r1 < c1 else c1
+        den = 0.0 + w00
+        den += w01
+        den += w10
+        den += w11
+        for o in range(n_out):
+            num = 0.0 + w00 * grids[o, kg, flat]
+            num += w01 * grids[o, kg, flat + 1]
+            num += w10 * grids[o, kg, flat + ncols]
+            num += w11 * grids[o, kg, flat + ncols + 1]
+            out[o, k] = num / den
+
+
+def _nearest_candidates(px, py, slot, start, count, cand, ax, ay, sx, sy, seg_len2, gth,
+                        turn_sign, dist, lateral, tangent, turn, settled):
+    """For each point i with slot[i] >= 0 and count[slot[i]] > 0: SampledReference.nearest
+    over the segments cand[start[slot]:start[slot] + count[slot]] (ascending) into dist,
+    lateral, tangent and turn, settled[i] True; other points are left to the caller."""
+    for i in range(px.shape[0]):
+        c = slot[i]
+        if c < 0 or count[c] == 0:
+            settled[i] = False
+            continue
+        qx, qy = px[i], py[i]
+        best = np.inf
+        kb = -1
+        ub = 0.0
+        for j in range(start[c], start[c] + count[c]):
+            k = cand[j]
+            u = ((qx - ax[k]) * sx[k] + (qy - ay[k]) * sy[k]) / seg_len2[k]
+            u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
+            dx = qx - (ax[k] + u * sx[k])
+            dy = qy - (ay[k] + u * sy[k])
+            d2 = dx * dx + dy * dy
+            if d2 < best or kb < 0:    # strictly: a tie keeps the lower index
+                best, kb, ub = d2, k, u
+        d = np.sqrt(best)
+        dist[i] = d
+        cross = sx[kb] * (qy - ay[kb]) - sy[kb] * (qx - ax[kb])
+        lateral[i] = (1.0 if cross > 0.0 else -1.0 if cross < 0.0 else 0.0) * d
+        tangent[i] = gth[kb] + ub * (gth[kb + 1] - gth[kb])
+        turn[i] = turn_sign[kb]
+        settled[i] = True
+
+
+def _max(m, x):
+    """np.maximum's rule: NaN wins."""
+    if m != m:
+        return m
+    return x if (x != x or x > m) else m
+
+
+def _lane_metrics(t, x, y, theta, v, w, rx, ry, rv, rw, dist, lateral, tangent, turn,
+                  t0, band, out):
+    """out[:, i] for lane i of the (L, n) samples: max, rms and final position error,
+    max cross-track and orientation error, overshoot, settling time (-1: never
+    settled), v and w rms errors; formulas of tracking_metrics_batch."""
+    lanes, n = x.shape
+    two_pi = 2.0 * math.pi
+    for i in range(lanes):
+        pos_max = cross_max = orient_max = -np.inf
+        worst_out = -np.inf
+        has_turn = False
+        pos2 = v2 = w2 = 0.0
+        last = -1
+        pe = 0.0
+        for j in range(n):
+            pe = math.hypot(rx[j] - x[i, j], ry[j] - y[i, j])
+            pos_max = _max(pos_max, pe)
+            pos2 += pe * pe
+            d = dist[i, j]
+            cross_max = _max(cross_max, d)
+            o = abs((theta[i, j] - tangent[i, j] + math.pi) % two_pi - math.pi)
+            orient_max = _max(orient_max, o)
+            if turn[i, j] != 0.0:
+                has_turn = True
+                worst_out = _max(worst_out, -turn[i, j] * lateral[i, j])
+            if t[j] >= t0 and d > band:
+                last = j
+            e = rv[j] - v[i, j]
+            v2 += e * e
+            e = rw[j] - w[i, j]
+            w2 += e * e
+        out[0, i] = pos_max
+        out[1, i] = math.sqrt(pos2 / n)
+        out[2, i] = cross_max
+        out[3, i] = orient_max
+        out[4, i] = pe
+        out[5, i] = (worst_out if worst_out > 0.0 else 0.0) if has_turn else cross_max
+        if last < 0:
+            out[6, i] = 0.0
+        elif last == n - 1:
+            out[6, i] = -1.0
+        else:
+            out[6, i] = t[last + 1] - t0
+        out[7, i] = math.sqrt(v2 / n)
+        out[8, i] = math.sqrt(w2 / n)
+
+
+if AVAILABLE:
+    _max = numba.njit(cache=True, inline='always')(_max)
+    _lane_metrics = numba.njit(cache=True, nogil=True)(_lane_metrics)
+    _nearest_candidates = numba.njit(cache=True, nogil=True)(_nearest_candidates)
+    # No fastmath: the numpy path's IEEE operations, one for one.
+    _adjacent = numba.njit(cache=True, inline='always')(_adjacent)
+    _fuzzy_partitions = numba.njit(cache=True, nogil=True)(_fuzzy_partitions)
+
+
+def fuzzy_partitions(rows, cols, row_terms, col_terms, grids, product, out):
+    """Evaluate into out (outputs, N). row_terms / col_terms: (lo, hi, a, b, c) with
+    lo, hi of shape (M,) and a, b, c (terms, M), M = N or 1; grids (outputs, M, cells)."""
+    _fuzzy_partitions(np.ascontiguousarray(rows, dtype=float),
+                      np.ascontiguousarray(cols, dtype=float), *row_terms, *col_terms, grids,
+                      bool(product), out)
+    return out
+
+
+def nearest_candidates(px, py, slot, start, count, cand, path_arrays, out):
+    """Run _nearest_candidates; path_arrays: (ax, ay, sx, sy, seg_len2, gth, turn_sign),
+    out: (dist, lateral, tangent, turn, settled). Returns out."""
+    _nearest_candidates(px, py, slot, start, count, cand, *path_arrays, *out)
+    return out
+
+
+def lane_metrics(t, x, y, theta, v, w, rx, ry, rv, rw, dist, lateral, tangent, turn, t0, band):
+    """(9, L) array of _lane_metrics."""
+    out = np.empty((9, x.shape[0]))
+    _lane_metrics(t, x, y, theta, v, w, rx, ry, rv, rw, dist, lateral, tangent, turn,
+                  float(t0), float(band), out)
+    return out
