@@ -23,7 +23,6 @@ arguments are caches of the state: change a lane through `set_state`.
 """
 import contextlib
 import ctypes
-import functools
 import glob
 import math
 import os
@@ -31,6 +30,7 @@ import os
 import numpy as np
 
 from sim_plant.dynamics import GRAVITY_MPS2, PlantState, continuous_model, discretise
+from sim_plant.robot import RobotStack
 
 SYNC_STEPS = 64     # phasors recomputed exactly this often: their drift stays near 1e-14
 MAX_RUNS = 32       # up to this many runs of identical robots: a dgemm each, else einsum
@@ -71,11 +71,24 @@ def _one_blas_thread():
             lib.scipy_openblas_set_num_threads(before)
 
 
-@functools.lru_cache(maxsize=1 << 15)   # a Monte-Carlo batch of distinct plants, run per preset
-def exact_step(robot):
-    """(Phi, Gamma0, Gamma1) of one robot, as DiffDrivePlant builds them."""
-    a, bm = continuous_model(robot)
-    return discretise(a, bm, robot.plant_step_s)
+_EXACT = {}              # robot -> (Phi, Gamma0, Gamma1)
+_EXACT_MAX = 1 << 15     # a Monte-Carlo batch of distinct plants, run per preset
+
+
+def exact_steps(robots):
+    """[(Phi, Gamma0, Gamma1)] of each robot, as DiffDrivePlant builds them: those not
+    cached from one continuous_model of their RobotStack and one stacked expm
+    (bit for bit the per-robot numbers, several times faster)."""
+    missing = list({r: None for r in robots if r not in _EXACT})
+    if missing:
+        with _one_blas_thread():
+            a, bm = continuous_model(RobotStack(missing))
+            phi, g0, g1 = discretise(a, bm, np.array([r.plant_step_s for r in missing]))
+        if len(_EXACT) + len(missing) > _EXACT_MAX:
+            _EXACT.clear()
+        for k, r in enumerate(missing):
+            _EXACT[r] = (phi[k], g0[k], g1[k])
+    return [_EXACT[r] for r in robots]
 
 
 def _column(values):
@@ -159,8 +172,7 @@ class BatchPlant:
         ids = {}
         group = np.array([ids.setdefault(r, len(ids)) for r in robots])
         unique = list(ids)
-        with _one_blas_thread():
-            exact = [exact_step(r) for r in unique]
+        exact = exact_steps(unique)
         bounds = np.flatnonzero(np.diff(group)) + 1
         starts, ends = np.concatenate([[0], bounds]), np.concatenate([bounds, [n]])
         runs = [(group[s], slice(s, e)) for s, e in zip(starts, ends)]
@@ -171,8 +183,7 @@ class BatchPlant:
 
         rho = np.array([lane(lambda r: 1.0 / (r.wheel_radius_m * (1.0 - r.left_slip_ratio))),
                         lane(lambda r: 1.0 / (r.wheel_radius_m * (1.0 - r.right_slip_ratio)))])
-        beta = lane(lambda r: (2.0 if r.bbar_convention == 'paper_printed' else 1.0)
-                    / r.wheel_radius_m)
+        beta = lane(lambda r: r.bbar_factor / r.wheel_radius_m)
         b = lane(lambda r: r.half_track_m)
         mcd = lane(lambda r: r.carried_mass_kg * r.com_offset_m)
         coulomb = lane(lambda r: r.coulomb_friction_Nm)
@@ -205,7 +216,7 @@ class BatchPlant:
             """(M, H): outputs = M @ inputs + H @ (end - start of the nonlinear inputs)."""
             r, bb = robot.wheel_radius_m, robot.half_track_m
             rm = robot.carried_mass_kg * robot.com_offset_m
-            be = (2.0 if robot.bbar_convention == 'paper_printed' else 1.0) / r
+            be = robot.bbar_factor / r
             bc, bbc = be * robot.coulomb_friction_Nm, be * bb * robot.coulomb_friction_Nm
             m = np.zeros((rows, 7 + k))
             hh = np.zeros((rows, k))

@@ -17,7 +17,7 @@ import os
 
 import numpy as np
 
-from sim_plant.batch_dynamics import exact_step, _one_blas_thread
+from sim_plant.batch_dynamics import exact_steps
 from sim_plant.dynamics import GRAVITY_MPS2, PlantState
 
 try:
@@ -178,8 +178,7 @@ class CompiledBatchPlant:
         self.step_s = steps.pop()
         ids = {}
         self._group = np.array([ids.setdefault(r, len(ids)) for r in robots], dtype=np.int64)
-        with _one_blas_thread():
-            exact = [exact_step(r) for r in ids]
+        exact = exact_steps(list(ids))
         self._phi, self._g0, self._g1 = (np.ascontiguousarray([e[i] for e in exact], dtype=float)
                                          for i in range(3))
         par = self._par = np.empty((14, n))
@@ -189,7 +188,7 @@ class CompiledBatchPlant:
                 r.half_track_m,
                 1.0 / (r.wheel_radius_m * (1.0 - r.left_slip_ratio)),
                 1.0 / (r.wheel_radius_m * (1.0 - r.right_slip_ratio)),
-                (2.0 if r.bbar_convention == 'paper_printed' else 1.0) / r.wheel_radius_m,
+                r.bbar_factor / r.wheel_radius_m,
                 mcd, r.coulomb_friction_Nm, r.coulomb_smoothing_radps,
                 r.total_mass_kg * GRAVITY_MPS2 * math.sin(r.slope_rad),
                 mcd * GRAVITY_MPS2 * math.sin(r.slope_rad),

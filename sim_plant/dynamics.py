@@ -36,11 +36,13 @@ class PlantState:
 
 def continuous_model(robot):
     """(A, B) of z' = A z + B q, z = [v, w, i_l, i_r, s, theta],
-    q = [u_l, u_r, F_n, T_n] (voltages, then nonlinear force and torque)."""
+    q = [u_l, u_r, F_n, T_n] (voltages, then nonlinear force and torque).
+    `robot` may also be a RobotStack: then A, B are (6, 6, N) and (6, 4, N), the
+    same numbers per robot (elementwise, in the same order)."""
     r, b = robot.wheel_radius_m, robot.half_track_m
     m1 = robot.total_mass_kg + 2.0 * robot.wheel_axle_inertia_kgm2 / r ** 2
     m2 = robot.total_inertia_kgm2 + 2.0 * b ** 2 * robot.wheel_axle_inertia_kgm2 / r ** 2
-    beta = (2.0 if robot.bbar_convention == 'paper_printed' else 1.0) / r
+    beta = robot.bbar_factor / r
     rho_l = 1.0 / (r * (1.0 - robot.left_slip_ratio))   # wheel rad per m of ground travel
     rho_r = 1.0 / (r * (1.0 - robot.right_slip_ratio))
     kl = robot.gear_ratio * robot.left_motor.back_emf_constant_Vs_per_rad
@@ -51,7 +53,8 @@ def continuous_model(robot):
     # Wheel speeds as rows over (v, w): phi_l' = rho_l (v - b w), phi_r' = rho_r (v + b w).
     pl = np.array([rho_l, -rho_l * b])
     pr = np.array([rho_r, rho_r * b])
-    a = np.zeros((6, 6))
+    lanes = np.shape(r)
+    a = np.zeros((6, 6) + lanes)
     # Wheel torques tau = r_g K i - c_v phi'; F = beta (tau_l + tau_r), T = beta b (tau_r - tau_l).
     a[0, :2] = -beta * cv * (pl + pr) / m1
     a[0, 2], a[0, 3] = beta * kl / m1, beta * kr / m1
@@ -63,7 +66,7 @@ def continuous_model(robot):
     a[3, 3] = -rr / lr
     a[4, 0] = 1.0
     a[5, 1] = 1.0
-    bm = np.zeros((6, 4))
+    bm = np.zeros((6, 4) + lanes)
     bm[2, 0], bm[3, 1] = 1.0 / ll, 1.0 / lr
     bm[0, 2], bm[1, 3] = 1.0 / m1, 1.0 / m2
     return a, bm
@@ -71,14 +74,17 @@ def continuous_model(robot):
 
 def discretise(a, bm, step_s):
     """Phi, Gamma0, Gamma1 of z(h) = Phi z0 + Gamma0 q0 + Gamma1 (q1 - q0)
-    for an input q linear over the step."""
-    n, m = bm.shape
-    big = np.zeros((n + 2 * m, n + 2 * m))
+    for an input q linear over the step. With a trailing lane axis on a and bm
+    (continuous_model of a RobotStack), (N, ...) stacks from one stacked expm,
+    equal bit for bit to N separate calls."""
+    n, m = bm.shape[:2]
+    lanes = bm.shape[2:]
+    big = np.zeros((n + 2 * m, n + 2 * m) + lanes)
     big[:n, :n] = a * step_s
     big[:n, n:n + m] = bm * step_s
-    big[n:n + m, n + m:] = np.eye(m)
-    e = expm(big)
-    return e[:n, :n], e[:n, n:n + m], e[:n, n + m:]
+    big[n:n + m, n + m:] = np.eye(m).reshape((m, m) + (1,) * len(lanes))
+    e = expm(np.moveaxis(big, (0, 1), (-2, -1)) if lanes else big)
+    return e[..., :n, :n], e[..., :n, n:n + m], e[..., :n, n + m:]
 
 
 class DiffDrivePlant:
@@ -98,7 +104,7 @@ class DiffDrivePlant:
         self._b = b
         self._rho_l = 1.0 / (r * (1.0 - robot.left_slip_ratio))
         self._rho_r = 1.0 / (r * (1.0 - robot.right_slip_ratio))
-        self._beta = (2.0 if robot.bbar_convention == 'paper_printed' else 1.0) / r
+        self._beta = robot.bbar_factor / r
         self._mcd = robot.carried_mass_kg * robot.com_offset_m
         self._coulomb = robot.coulomb_friction_Nm
         self._coulomb_eps = robot.coulomb_smoothing_radps

@@ -189,7 +189,10 @@ class BatchFuzzySystem:
         if compiled.AVAILABLE and self.partitions:
             def terms(t):
                 m = 1 if t.shared else self.n
-                return tuple(np.ascontiguousarray(arr[..., :m]) for arr in (t.lo, t.hi, t.a, t.b, t.c))
+                arrs = tuple(np.ascontiguousarray(arr[..., :m]) for arr in (t.lo, t.hi, t.a, t.b, t.c))
+                a, b, c = arrs[2:]
+                clampable = bool(np.all(c[:-1] - b[:-1] > 0.0) and np.all(b[1:] - a[1:] > 0.0))
+                return arrs + (clampable,)
             m = 1 if self.shared else self.n
             self._compiled = (terms(self.rows), terms(self.columns),
                               np.ascontiguousarray(np.stack(self.grids).reshape(len(self.grids), m, cells)))
@@ -269,6 +272,12 @@ class BatchDeadReckoning:
         last, self._last = self._last, (left_rad, right_rad)
         if last is None:
             return self.v_mps, self.w_radps
+        if compiled.AVAILABLE:
+            self._steps += 1
+            v, w = compiled.dead_reckoning(self, last, left_rad, right_rad, dt_s,
+                                           self._steps % RESYNC_STEPS == 0)
+            self.v_mps, self.w_radps = v, w
+            return v, w
         lr = (left_rad - last[0]) / dt_s
         rr = (right_rad - last[1]) / dt_s
         v = self.r * (lr + rr) * 0.5

@@ -117,6 +117,27 @@ class _Grid:
         hgt = path.gy.max() + GRID_MARGIN_M - y0
         h = max(0.5 * spacing_m, math.sqrt(w * hgt / MAX_CELLS))
         nx, ny = int(w / h) + 1, int(hgt / h) + 1
+        if compiled.AVAILABLE:
+            self.point_slot, cells = compiled.grid_slots(px, py, x0, y0, h, nx, ny)
+        else:
+            self.point_slot, cells = self._slots(px, py, x0, y0, h, nx, ny)
+        self.code = np.full(cells.size, len(WIDTHS), dtype=np.int8)
+        self.pos = np.zeros(cells.size, dtype=np.int64)
+        self.lists = {}
+        cx = x0 + (cells // ny + 0.5) * h
+        cy = y0 + (cells % ny + 0.5) * h
+        # The half diagonal, with room for a point binned by rounding into a neighbour.
+        r = 0.5 * math.sqrt(2.0) * h * (1.0 + 1e-9) + 1e-12 * path.scale
+        todo = np.arange(cells.size)
+        for k in CELL_K:
+            if todo.size == 0:
+                break
+            todo = self._settle(path, cx[todo], cy[todo], todo, k, r)
+
+    @staticmethod
+    def _slots(px, py, x0, y0, h, nx, ny):
+        """(slot of each point's cell among the occupied ones, -1 outside the grid;
+        the occupied cells, ascending)."""
         with np.errstate(invalid='ignore'):
             # Non-finite or far points come out negative or huge: outside.
             ix = np.floor((px - x0) / h).astype(np.int64)
@@ -131,20 +152,9 @@ class _Grid:
         cells = np.flatnonzero(occupied)
         slot = np.empty(nx * ny, dtype=np.int32)
         slot[cells] = np.arange(cells.size, dtype=np.int32)
-        self.point_slot = np.take(slot, cell)
-        self.point_slot[~inside] = -1
-        self.code = np.full(cells.size, len(WIDTHS), dtype=np.int8)
-        self.pos = np.zeros(cells.size, dtype=np.int64)
-        self.lists = {}
-        cx = x0 + (cells // ny + 0.5) * h
-        cy = y0 + (cells % ny + 0.5) * h
-        # The half diagonal, with room for a point binned by rounding into a neighbour.
-        r = 0.5 * math.sqrt(2.0) * h * (1.0 + 1e-9) + 1e-12 * path.scale
-        todo = np.arange(cells.size)
-        for k in CELL_K:
-            if todo.size == 0:
-                break
-            todo = self._settle(path, cx[todo], cy[todo], todo, k, r)
+        point_slot = np.take(slot, cell)
+        point_slot[~inside] = -1
+        return point_slot, cells
 
     def csr(self):
         """(start, count, cand): cell c's candidates are cand[start[c]:start[c] + count[c]]

@@ -16,6 +16,9 @@ tracking_metrics_batch (maxima, root mean squares, overshoot, settling)
 in one pass over each lane's samples instead of a dozen (L, n) temporaries;
 a NaN propagates through the maxima as through numpy's.
 
+`dead_reckoning` is BatchDeadReckoning.update's arithmetic per lane (the
+same series for small angles, decided per lane rather than per batch).
+
 numba is optional: without it `AVAILABLE` is False and the numpy paths run.
 """
 import math
@@ -32,20 +35,22 @@ except ImportError:
 AVAILABLE = numba is not None and os.environ.get('HFUZZY_NAV_COMPILED', '1') != '0'
 
 
-def _adjacent(x, lo, hi, a, b, c, col):
-    """(i, mu_i, mu_i+1) of term set column `col` of a, b, c (terms, sets) at x."""
+def _adjacent(x, lo, hi, a, b, c, col, clampable):
+    """(i, mu_i, mu_i+1) of term set column `col` of a, b, c (terms, sets) at x.
+    With every side of nonzero width (clampable), the where()s of the formulas are
+    clamps of the ratios to [0, 1]: the same numbers, without a branch to mispredict."""
     x = lo if x < lo else hi if x > hi else x
     count = b.shape[0]
     i = -1
     for t in range(count):        # searchsorted(b, x, 'right') - 1
-        if b[t, col] <= x:
-            i = t
-    if i < 0:
-        i = 0
-    elif i > count - 2:
-        i = count - 2
+        i += b[t, col] <= x
+    i = 0 if i < 0 else count - 2 if i > count - 2 else i
     b_lo, c_lo = b[i, col], c[i, col]
     a_hi, b_hi = a[i + 1, col], b[i + 1, col]
+    if clampable:
+        mu_lo = min(max((c_lo - x) / (c_lo - b_lo), 0.0), 1.0)
+        mu_hi = min(max((x - a_hi) / (b_hi - a_hi), 0.0), 1.0)
+        return i, mu_lo, mu_hi
     mu_lo = (c_lo - x) / (c_lo - b_lo) if x < c_lo else 0.0
     mu_hi = (x - a_hi) / (b_hi - a_hi) if x > a_hi else 0.0
     if x < b_lo:
@@ -55,10 +60,11 @@ def _adjacent(x, lo, hi, a, b, c, col):
     return i, mu_lo, mu_hi
 
 
-def _fuzzy_partitions(rows, cols, r_lo, r_hi, ra, rb, rc, c_lo, c_hi, ca, cb, cc, grids,
-                      product, out):
+def _fuzzy_partitions(rows, cols, r_lo, r_hi, ra, rb, rc, r_clamp, c_lo, c_hi, ca, cb, cc,
+                      c_clamp, grids, product, out):
     """out[o, k]: output o of lane k's system at (rows[k], cols[k]). Term-set and
-    grid arrays have one column per lane, or one column that every lane shares."""
+    grid arrays have one column per lane, or one column that every lane shares.
+    A NaN input gives NaN outputs, as 0 / 0 does on the numpy path."""
     n = rows.shape[0]
     rs, cs, gs = ra.shape[1] > 1, ca.shape[1] > 1, grids.shape[1] > 1
     ncols = ca.shape[0]
@@ -67,8 +73,13 @@ def _fuzzy_partitions(rows, cols, r_lo, r_hi, ra, rb, rc, c_lo, c_hi, ca, cb, cc
         kr = k if rs else 0
         kc = k if cs else 0
         kg = k if gs else 0
-        ir, r0, r1 = _adjacent(rows[k], r_lo[kr], r_hi[kr], ra, rb, rc, kr)
-        ic, c0, c1 = _adjacent(cols[k], c_lo[kc], c_hi[kc], ca, cb, cc, kc)
+        x, y = rows[k], cols[k]
+        if x != x or y != y:
+            for o in range(n_out):
+                out[o, k] = np.nan
+            continue
+        ir, r0, r1 = _adjacent(x, r_lo[kr], r_hi[kr], ra, rb, rc, kr, r_clamp)
+        ic, c0, c1 = _adjacent(y, c_lo[kc], c_hi[kc], ca, cb, cc, kc, c_clamp)
         flat = ir * ncols + ic
         if product:
             w00, w01, w10, w11 = r0 * c0, r0 * c1, r1 * c0, r1 * c1
@@ -175,7 +186,88 @@ def _lane_metrics(t, x, y, theta, v, w, rx, ry, rv, rw, dist, lateral, tangent, 
         out[8, i] = math.sqrt(w2 / n)
 
 
+def _grid_cells(px, py, x0, y0, h, nx, ny, cell, occupied):
+    """cell[i]: the grid cell of point i (-1 outside, or not finite), marked occupied:
+    floor((p - origin) / h) as batch_metrics._Grid._slots bins them."""
+    for i in range(px.shape[0]):
+        fx = (px[i] - x0) / h
+        fy = (py[i] - y0) / h
+        if 0.0 <= fx < nx and 0.0 <= fy < ny:
+            c = int(math.floor(fx)) * ny + int(math.floor(fy))
+            cell[i] = c
+            occupied[c] = True
+        else:
+            cell[i] = -1
+
+
+def _cell_slots(cell, slot, out):
+    for i in range(cell.shape[0]):
+        c = cell[i]
+        out[i] = slot[c] if c >= 0 else -1
+
+
+SMALL_ANGLE_RAD = 0.05     # batch_control's: below it the series are exact to rounding
+
+
+def _cos_sin(u):
+    if abs(u) >= SMALL_ANGLE_RAD:
+        return math.cos(u), math.sin(u)
+    q = u * u
+    c = 1.0 - q * (0.5 - q * (1.0 / 24.0 - q * (1.0 / 720.0 - q * (1.0 / 40320.0))))
+    s = u * (1.0 - q * (1.0 / 6.0 - q * (1.0 / 120.0 - q * (1.0 / 5040.0))))
+    return c, s
+
+
+def _dead_reckoning(left, right, last_l, last_r, dt, r, two_b, exact, resync, x, y, th, c, s,
+                    v_out, w_out):
+    """One DeadReckoning.update per lane, in place: pose x, y, th, the heading's cos
+    and sin c, s (rotated by the step's turn; recomputed when resync), v and w out."""
+    two_pi = 2.0 * math.pi
+    for k in range(left.shape[0]):
+        lr = (left[k] - last_l[k]) / dt
+        rr = (right[k] - last_r[k]) / dt
+        v = r[k] * (lr + rr) * 0.5
+        w = r[k] * (rr - lr) / two_b[k]
+        dth = w * dt
+        ck, sk = c[k], s[k]
+        if exact:
+            half = 0.5 * dth
+            if abs(half) >= SMALL_ANGLE_RAD:
+                chord = math.sin(half) / half if abs(half) > 1e-9 else 1.0
+            else:
+                q = half * half
+                chord = 1.0 - q * (1.0 / 6.0 - q * (1.0 / 120.0 - q * (1.0 / 5040.0)))
+            ds = v * dt * chord
+            ch, sh = _cos_sin(half)
+            cm, sm = ck * ch - sk * sh, sk * ch + ck * sh
+            x[k] += ds * cm
+            y[k] += ds * sm
+            c1, s1 = cm * ch - sm * sh, sm * ch + cm * sh
+        else:
+            step = dt * v
+            x[k] += step * ck
+            y[k] += step * sk
+            cd, sd = _cos_sin(dth)
+            c1, s1 = ck * cd - sk * sd, sk * cd + ck * sd
+        # wrap_angles: fmod(a + pi, 2 pi), + 2 pi if <= 0, - pi. fmod is the identity
+        # (exactly) inside (-2 pi, 2 pi), where a small turn leaves the sum.
+        a = th[k] + dth + math.pi
+        if not -two_pi < a < two_pi:
+            a = np.fmod(a, two_pi)
+        if a <= 0.0:
+            a += two_pi
+        th[k] = a - math.pi
+        if resync:
+            c1, s1 = math.cos(th[k]), math.sin(th[k])
+        c[k], s[k] = c1, s1
+        v_out[k], w_out[k] = v, w
+
+
 if AVAILABLE:
+    _cos_sin = numba.njit(cache=True, inline='always')(_cos_sin)
+    _dead_reckoning = numba.njit(cache=True, nogil=True)(_dead_reckoning)
+    _grid_cells = numba.njit(cache=True, nogil=True)(_grid_cells)
+    _cell_slots = numba.njit(cache=True, nogil=True)(_cell_slots)
     _max = numba.njit(cache=True, inline='always')(_max)
     _lane_metrics = numba.njit(cache=True, nogil=True)(_lane_metrics)
     _nearest_candidates = numba.njit(cache=True, nogil=True)(_nearest_candidates)
@@ -185,8 +277,9 @@ if AVAILABLE:
 
 
 def fuzzy_partitions(rows, cols, row_terms, col_terms, grids, product, out):
-    """Evaluate into out (outputs, N). row_terms / col_terms: (lo, hi, a, b, c) with
-    lo, hi of shape (M,) and a, b, c (terms, M), M = N or 1; grids (outputs, M, cells)."""
+    """Evaluate into out (outputs, N). row_terms / col_terms: (lo, hi, a, b, c,
+    clampable) with lo, hi of shape (M,), a, b, c (terms, M), M = N or 1, clampable
+    True when every rising and falling side has nonzero width; grids (outputs, M, cells)."""
     _fuzzy_partitions(np.ascontiguousarray(rows, dtype=float),
                       np.ascontiguousarray(cols, dtype=float), *row_terms, *col_terms, grids,
                       bool(product), out)
@@ -206,3 +299,28 @@ def lane_metrics(t, x, y, theta, v, w, rx, ry, rv, rw, dist, lateral, tangent, t
     _lane_metrics(t, x, y, theta, v, w, rx, ry, rv, rw, dist, lateral, tangent, turn,
                   float(t0), float(band), out)
     return out
+
+
+def grid_slots(px, py, x0, y0, h, nx, ny):
+    """batch_metrics._Grid._slots: (slot of each point's cell among the occupied
+    cells, -1 outside; the occupied cells, ascending)."""
+    cell = np.empty(px.shape[0], dtype=np.int64)
+    occupied = np.zeros(nx * ny, dtype=np.bool_)
+    _grid_cells(px, py, float(x0), float(y0), float(h), int(nx), int(ny), cell, occupied)
+    cells = np.flatnonzero(occupied)
+    slot = np.empty(nx * ny, dtype=np.int32)
+    slot[cells] = np.arange(cells.size, dtype=np.int32)
+    point_slot = np.empty(px.shape[0], dtype=np.int32)
+    _cell_slots(cell, slot, point_slot)
+    return point_slot, cells
+
+
+def dead_reckoning(odom, last, left, right, dt_s, resync):
+    """_dead_reckoning on a BatchDeadReckoning's arrays from the readings `last` to
+    left, right; returns (v, w)."""
+    v, w = np.empty_like(odom.x_m), np.empty_like(odom.x_m)
+    f = np.ascontiguousarray
+    _dead_reckoning(f(left, dtype=float), f(right, dtype=float), f(last[0], dtype=float),
+                    f(last[1], dtype=float), float(dt_s), odom.r, odom.two_b, odom.exact, bool(resync),
+                    odom.x_m, odom.y_m, odom.theta_rad, odom.cos_th, odom.sin_th, v, w)
+    return v, w

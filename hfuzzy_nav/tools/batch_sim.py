@@ -132,12 +132,15 @@ def simulate_batch(cases, max_lanes=MAX_LANES, workers=1):
     jobs = [[cases[i] for i in b] for b in batches]
     if workers > 1 and len(jobs) > 1:
         # forkserver, not fork: the caller may hold threads (DDS, BLAS) whose locks a
-        # plain fork copies held, and a forked child then hangs on them.
+        # plain fork copies held, and a forked child then hangs on them. The server
+        # imports this module and loads the compiled kernels once (warm_kernels), so
+        # its children start with them; this process runs the first job meanwhile.
         import multiprocessing
         context = multiprocessing.get_context('forkserver')
-        context.set_forkserver_preload(['hfuzzy_nav.tools.batch_sim'])
-        with context.Pool(min(workers, len(jobs))) as pool:
-            results = pool.map(run_lanes, jobs, chunksize=1)
+        context.set_forkserver_preload(['hfuzzy_nav.tools.batch_sim_worker'])
+        with context.Pool(min(workers - 1, len(jobs) - 1)) as pool:
+            rest = pool.map_async(run_lanes, jobs[1:], chunksize=1)
+            results = [run_lanes(jobs[0])] + rest.get()
     else:
         results = [run_lanes(job) for job in jobs]
     for part, (m, s) in zip(batches, results):
@@ -228,3 +231,16 @@ def run_lanes(cases):
         for lane, m in zip(lanes, tracking_metrics_batch(t.times, x, y, th, v, w, t.sampled)):
             metrics[lane] = m
     return metrics, sat_count / n_lane
+
+
+def warm_kernels():
+    """One tiny run, so that the compiled kernels it uses are loaded (or compiled
+    and cached) in this process and in every process forked from it."""
+    import dataclasses
+    from hfuzzy_nav.core.presets import load_preset
+    from hfuzzy_nav.core.scenarios import load_scenario
+    from sim_plant.robot import load_robot
+    sc = load_scenario('s_curve')
+    sc = dataclasses.replace(sc, duration_s=0.05)
+    robot = load_robot()
+    run_lanes([RunInputs(sc, load_preset('paper'), robot, robot)] * 2)
