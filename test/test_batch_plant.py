@@ -1,7 +1,9 @@
-"""BatchPlant against N DiffDrivePlants: every state of every lane at every
-step to 1e-9, for batches of different robots under varied voltages, in both
-of its ways of doing the linear step (a dgemm per run of identical robots,
-per-lane coefficients by einsum), with features on all lanes or on a few.
+"""BatchPlant and CompiledBatchPlant against N DiffDrivePlants: every state
+of every lane at every step to 1e-9, for batches of different robots under
+varied voltages, in both of BatchPlant's ways of doing the linear step (a
+dgemm per run of identical robots, per-lane coefficients by einsum), with
+features on all lanes or on a few. exact_steps' stacked discretisation
+equals the per-robot one bit for bit.
 
 `.venv/bin/python test/test_batch_plant.py` prints the cost of a step at
 N = 1,000 and 10,000 (a benchmark, not a test)."""
@@ -13,9 +15,14 @@ import numpy as np
 import pytest
 
 import sim_plant.batch_dynamics as batch_dynamics
-from sim_plant.batch_dynamics import BatchPlant
-from sim_plant.dynamics import DiffDrivePlant, PlantState
+from sim_plant import batch_kernels
+from sim_plant.batch_dynamics import BatchPlant, exact_steps
+from sim_plant.batch_kernels import CompiledBatchPlant
+from sim_plant.dynamics import DiffDrivePlant, PlantState, continuous_model, discretise
 from sim_plant.robot import load_robot
+
+needs_numba = pytest.mark.skipif(not batch_kernels.AVAILABLE, reason='numba is not installed')
+BOTH = [BatchPlant, pytest.param(CompiledBatchPlant, marks=needs_numba)]
 
 FIELDS = ('t_s', 'x_m', 'y_m', 'theta_rad', 'v_mps', 'w_radps', 'left_A', 'right_A',
           'left_wheel_rad', 'right_wheel_rad')
@@ -53,9 +60,9 @@ def voltages(k, h, n):
     return left, right
 
 
-def compare(robots, states=None, steps=2000, volts=voltages):
+def compare(robots, states=None, steps=2000, volts=voltages, plant=BatchPlant):
     states = states or [None] * len(robots)
-    batch = BatchPlant(robots, [replace(s) if s else None for s in states])
+    batch = plant(robots, [replace(s) if s else None for s in states])
     scalar = [DiffDrivePlant(r, replace(s) if s else None) for r, s in zip(robots, states)]
     h = robots[0].plant_step_s
     worst = dict.fromkeys(FIELDS, 0.0)
@@ -78,9 +85,19 @@ def mixed_states(n):
             if i % 2 else None for i in range(n)]
 
 
-def test_different_robots_equal_their_scalar_plants():
+@pytest.mark.parametrize('plant', BOTH)
+def test_different_robots_equal_their_scalar_plants(plant):
     robots = list(variants().values()) + [variants()['nominal']] * 2
-    compare(robots, mixed_states(len(robots)))
+    compare(robots, mixed_states(len(robots)), plant=plant)
+
+
+@needs_numba
+def test_every_feature_on_every_lane_equals_the_scalar_plants_compiled():
+    e = variants()['everything']
+    robots = [replace(e, payload_kg=10.0 * i, slope_downhill_direction_rad=i - 3.0,
+                      disturbance_frequency_hz=0.2 * i, right_slip_ratio=0.02 * i,
+                      random_seed=i) for i in range(7)]    # odd: the kernel's last lane alone
+    compare(robots, mixed_states(7), steps=1500, plant=CompiledBatchPlant)
 
 
 def test_per_lane_coefficients_equal_their_scalar_plants(monkeypatch):
@@ -109,14 +126,17 @@ def test_interleaved_robots_switch_to_per_lane_coefficients():
     assert not batch._folded
 
 
-def test_robots_without_nonlinear_inputs_equal_their_scalar_plants():
+@pytest.mark.parametrize('plant', BOTH)
+def test_robots_without_nonlinear_inputs_equal_their_scalar_plants(plant):
     v = variants()
-    compare([v['frictionless'], replace(v['frictionless'], payload_kg=30.0)], steps=800)
+    compare([v['frictionless'], replace(v['frictionless'], payload_kg=30.0)], steps=800,
+            plant=plant)
 
 
-def test_one_robot_on_every_lane_equals_the_scalar_plant():
+@pytest.mark.parametrize('plant', BOTH)
+def test_one_robot_on_every_lane_equals_the_scalar_plant(plant):
     robot = variants()['nominal']
-    compare([robot] * 6, mixed_states(6), steps=1200)
+    compare([robot] * 6, mixed_states(6), steps=1200, plant=plant)
 
 
 def test_features_on_a_few_lanes_equal_their_scalar_plants():
@@ -148,6 +168,19 @@ def test_large_turns_per_step_take_the_exact_trig_path(monkeypatch):
     assert any(exact) and not all(exact)
 
 
+@needs_numba
+def test_large_turns_per_step_equal_the_scalar_plants_compiled():
+    # Half turns past the series' reach: the kernel's trig branch.
+    v = variants()
+    robots = [replace(v[name], plant_step_s=0.05, half_track_m=0.1, supply_voltage_V=48.0)
+              for name in ('nominal', 'slope', 'printed')]
+
+    def spin(k, h, n):
+        return np.full(n, 48.0), np.full(n, -48.0) * (1.0 if k < 60 else -0.5)
+    batch, _, _ = compare(robots, steps=120, volts=spin, plant=CompiledBatchPlant)
+    assert np.max(np.abs(batch.w_radps)) * 0.05 / 2 > batch_kernels.SMALL_ANGLE_RAD
+
+
 def test_the_rotation_series_equals_cos_and_sin():
     rng = np.random.default_rng(4)
     for scale in (1e-10, 1e-5, 1e-3, 5e-3, 0.03, 0.1, 0.3, 0.45, 2.0):
@@ -160,28 +193,36 @@ def test_the_rotation_series_equals_cos_and_sin():
         assert np.max(np.abs(sinc - want)) <= 4e-16
 
 
-def test_substeps_are_that_many_steps():
+@pytest.mark.parametrize('plant', BOTH)
+def test_substeps_are_that_many_steps(plant):
     v = variants()
     robots = [v['everything'], v['slope'], v['nominal']]
-    one, four = BatchPlant(robots), BatchPlant(robots)
+    one, four = plant(robots), plant(robots)
     for k in range(300):
         left, right = voltages(k, 0.01, 3)
         for _ in range(4):
             one.step(left, right)
         four.step(left, right, substeps=4)
+    # The numpy plant carries its heading phasor across calls, so bit for bit; the
+    # kernel takes cos and sin of the heading afresh at each call: the same to rounding.
+    tol = 0.0 if plant is BatchPlant else 1e-12
     for name in FIELDS:
-        assert np.array_equal(getattr(one, name), getattr(four, name)), name
+        assert np.max(np.abs(getattr(one, name) - getattr(four, name))) <= tol, name
 
 
-def test_lanes_must_share_the_plant_step():
+@pytest.mark.parametrize('plant', BOTH)
+def test_lanes_must_share_the_plant_step(plant):
     robot = load_robot()
     with pytest.raises(ValueError, match='plant_step_s'):
-        BatchPlant([robot, replace(robot, plant_step_s=0.005)])
+        plant([robot, replace(robot, plant_step_s=0.005)])
+    with pytest.raises(ValueError, match='at least one'):
+        plant([])
 
 
-def test_state_arrays_are_read_only_and_set_state_resyncs():
+@pytest.mark.parametrize('plant', BOTH)
+def test_state_arrays_are_read_only_and_set_state_resyncs(plant):
     robot = variants()['slope']
-    batch = BatchPlant([robot, robot])
+    batch = plant([robot, robot])
     with pytest.raises(ValueError):
         batch.x_m[0] = 1.0
     start = PlantState(t_s=2.0, x_m=1.0, y_m=2.0, theta_rad=1.0, v_mps=0.3, w_radps=0.1)
@@ -196,11 +237,40 @@ def test_state_arrays_are_read_only_and_set_state_resyncs():
         assert abs(getattr(got, name) - getattr(scalar.state, name)) <= TOL, name
 
 
-def test_default_states_are_rest_at_the_origin():
-    batch = BatchPlant([load_robot()] * 3)
+@pytest.mark.parametrize('plant', BOTH)
+def test_default_states_are_rest_at_the_origin(plant):
+    batch = plant([load_robot()] * 3)
     for name in FIELDS:
         assert np.all(getattr(batch, name) == 0.0)
         assert getattr(batch, name).shape == (3,)
+
+
+@pytest.mark.parametrize('plant', BOTH)
+def test_wheel_speeds_equal_the_scalar_plants(plant):
+    v = variants()
+    robots = [v['slip'], v['printed'], v['everything']]
+    batch = plant(robots)
+    scalar = [DiffDrivePlant(r) for r in robots]
+    for k in range(200):
+        left, right = voltages(k, 0.0025, 3)
+        batch.step(left, right)
+        for p, ul, ur in zip(scalar, left.tolist(), right.tolist()):
+            p.step(ul, ur)
+    got = np.array(batch.wheel_speeds_radps())
+    want = np.array([p.wheel_speeds_radps() for p in scalar]).T
+    assert np.max(np.abs(got - want)) <= TOL
+
+
+def test_stacked_exact_steps_equal_each_robots_bit_for_bit():
+    v = variants()
+    robots = list(v.values()) + [replace(v['everything'], payload_kg=3.0 * i, plant_step_s=0.001)
+                                 for i in range(5)]
+    batch_dynamics._EXACT.clear()
+    got = exact_steps(robots + robots[:3])          # repeats come from the cache
+    for robot, steps in zip(robots + robots[:3], got):
+        a, bm = continuous_model(robot)
+        for want, have in zip(discretise(a, bm, robot.plant_step_s), steps):
+            assert np.array_equal(want, have)
 
 
 def benchmark(sizes=(1_000, 10_000), steps=200):
@@ -220,10 +290,12 @@ def benchmark(sizes=(1_000, 10_000), steps=200):
                     disturbance_torque_Nm=float(rng.uniform(0, 500)),
                     left_slip_ratio=float(rng.uniform(0, 0.5))) for _ in range(n)]
 
+    kinds = [BatchPlant] + ([CompiledBatchPlant] if batch_kernels.AVAILABLE else [])
     for n in sizes:
-        for label, robots in mixes(n):
+        for (label, robots), kind in ((m, k) for m in mixes(n) for k in kinds):
+            label = f'{kind.__name__}: {label}'
             t0 = time.perf_counter()
-            plant = BatchPlant(robots)
+            plant = kind(robots)
             build = time.perf_counter() - t0
             left, right = rng.uniform(6.0, 12.0, n), rng.uniform(6.0, 12.0, n)
             plant.step(left, right, 20)

@@ -1,12 +1,15 @@
 """The batch simulator's lanes equal scalar `sim` runs of the same cases:
 every built-in scenario, both fuzzy presets (and the baselines), three
-perturbed plants, all in one mixed batch."""
+perturbed plants, all in one mixed batch; with the compiled kernels and
+with the numpy paths alone."""
 import math
 
 import numpy as np
 import pytest
 
+from hfuzzy_nav.core import batch_kernels as core_kernels
 from hfuzzy_nav.core.scenarios import builtin_scenarios
+from sim_plant import batch_kernels as plant_kernels
 from hfuzzy_nav.tools.batch_sim import saturated_fraction, simulate_batch
 from hfuzzy_nav.tools.simulate import LOG_COLUMNS, load_run_inputs, simulate
 
@@ -56,6 +59,14 @@ def compare(cases):
 def test_fuzzy_lanes_equal_scalar_runs():
     worst = compare(cases_for(('paper', 'enhanced')))
     print(f'\nworst difference over every metric: {worst:.3g}')
+
+
+def test_the_numpy_paths_equal_scalar_runs(monkeypatch):
+    """Without numba (or with HFUZZY_NAV_COMPILED=0): the numpy plant, fuzzy
+    systems, dead reckoning and metrics in the loop instead of the kernels."""
+    monkeypatch.setattr(core_kernels, 'AVAILABLE', False)
+    monkeypatch.setattr(plant_kernels, 'AVAILABLE', False)
+    compare(cases_for(('enhanced',)))
 
 
 def test_baseline_lanes_equal_scalar_runs():

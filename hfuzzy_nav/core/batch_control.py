@@ -10,7 +10,7 @@ import math
 
 import numpy as np
 
-from hfuzzy_nav.core import compiled
+from hfuzzy_nav.core import batch_kernels as kernels
 
 TWO_PI = 2.0 * math.pi
 
@@ -186,7 +186,7 @@ class BatchFuzzySystem:
         self.centres = [np.array([np.asarray(s.centres[o], dtype=float) for s in systems])
                         for o in range(len(s0.centres))]      # (N, R, C) for the general path
         self._compiled = None
-        if compiled.AVAILABLE and self.partitions:
+        if kernels.AVAILABLE and self.partitions:
             def terms(t):
                 m = 1 if t.shared else self.n
                 arrs = tuple(np.ascontiguousarray(arr[..., :m]) for arr in (t.lo, t.hi, t.a, t.b, t.c))
@@ -207,7 +207,7 @@ class BatchFuzzySystem:
         if self._compiled is not None:
             rows, cols, grids = self._compiled
             out = np.empty((grids.shape[0], self.n))
-            return tuple(compiled.fuzzy_partitions(row_values, column_values, rows, cols, grids,
+            return tuple(kernels.fuzzy_partitions(row_values, column_values, rows, cols, grids,
                                                    self.product, out))
         ir, r0, r1 = self.rows.adjacent(row_values)
         ic, c0, c1 = self.columns.adjacent(column_values)
@@ -272,9 +272,9 @@ class BatchDeadReckoning:
         last, self._last = self._last, (left_rad, right_rad)
         if last is None:
             return self.v_mps, self.w_radps
-        if compiled.AVAILABLE:
+        if kernels.AVAILABLE:
             self._steps += 1
-            v, w = compiled.dead_reckoning(self, last, left_rad, right_rad, dt_s,
+            v, w = kernels.dead_reckoning(self, last, left_rad, right_rad, dt_s,
                                            self._steps % RESYNC_STEPS == 0)
             self.v_mps, self.w_radps = v, w
             return v, w

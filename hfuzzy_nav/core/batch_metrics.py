@@ -27,7 +27,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 from scipy.spatial import cKDTree
 
-from hfuzzy_nav.core import compiled
+from hfuzzy_nav.core import batch_kernels as kernels
 from hfuzzy_nav.core.metrics import METRIC_KEYS, SETTLING_BAND_M
 from hfuzzy_nav.core.reference import wrap_array
 
@@ -62,7 +62,7 @@ class _Path:
         self.scale = float(max(np.abs(gx).max(), np.abs(gy).max(), 1.0))
 
     def arrays(self):
-        """What compiled.nearest_candidates reads of the path."""
+        """What kernels.nearest_candidates reads of the path."""
         return (self.ax, self.ay, self.sx, self.sy, self.seg_len2, self.gth, self.turn_sign)
 
     def candidates_of(self, vertices):
@@ -117,8 +117,8 @@ class _Grid:
         hgt = path.gy.max() + GRID_MARGIN_M - y0
         h = max(0.5 * spacing_m, math.sqrt(w * hgt / MAX_CELLS))
         nx, ny = int(w / h) + 1, int(hgt / h) + 1
-        if compiled.AVAILABLE:
-            self.point_slot, cells = compiled.grid_slots(px, py, x0, y0, h, nx, ny)
+        if kernels.AVAILABLE:
+            self.point_slot, cells = kernels.grid_slots(px, py, x0, y0, h, nx, ny)
         else:
             self.point_slot, cells = self._slots(px, py, x0, y0, h, nx, ny)
         self.code = np.full(cells.size, len(WIDTHS), dtype=np.int8)
@@ -158,7 +158,7 @@ class _Grid:
 
     def csr(self):
         """(start, count, cand): cell c's candidates are cand[start[c]:start[c] + count[c]]
-        (count 0: unsettled), for compiled.nearest_candidates."""
+        (count 0: unsettled), for kernels.nearest_candidates."""
         start = np.zeros(self.code.size, dtype=np.int64)
         count = np.zeros(self.code.size, dtype=np.int64)
         parts, base = [], 0
@@ -262,11 +262,11 @@ def nearest_fast(reference, px, py, spacing_m=0.01):
     n = px.size
     grid = _Grid(path, px, py, spacing_m)
     slot = grid.point_slot
-    if compiled.AVAILABLE:
+    if kernels.AVAILABLE:
         out = tuple(np.empty(n) for _ in range(4))
         settled = np.empty(n, dtype=bool)
         start, count, cand = grid.csr()
-        compiled.nearest_candidates(px, py, slot, start, count, cand, path.arrays(),
+        kernels.nearest_candidates(px, py, slot, start, count, cand, path.arrays(),
                                     out + (settled,))
         return _finish(path, reference, px, py, spacing_m, out, np.flatnonzero(~settled))
     unsettled = len(WIDTHS)
@@ -345,8 +345,8 @@ def tracking_metrics_batch(t, x, y, theta, v, w, reference, settling_band_m=SETT
     turn_start = reference.first_turn_time_s()
     t0 = t[0] if turn_start is None else turn_start
     duration = float(t[-1] - t[0])
-    if compiled.AVAILABLE:
-        m = compiled.lane_metrics(t, x, y, theta, v, w, *(np.ascontiguousarray(a, dtype=float)
+    if kernels.AVAILABLE:
+        m = kernels.lane_metrics(t, x, y, theta, v, w, *(np.ascontiguousarray(a, dtype=float)
                                                          for a in (rx, ry, rv, rw)),
                                   dist, lateral, tangent, turn, t0, settling_band_m)
         return [_metrics_dict(m[0, i], m[1, i], m[2, i], m[3, i], m[4, i], m[5, i],

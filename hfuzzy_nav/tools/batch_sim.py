@@ -19,7 +19,7 @@ from hfuzzy_nav.core.reference import PathReference, SampledReference
 from hfuzzy_nav.core.batch_metrics import tracking_metrics_batch
 from hfuzzy_nav.tools.simulate import RunInputs
 from sim_plant.batch_dynamics import BatchPlant
-from sim_plant import batch_kernel
+from sim_plant import batch_kernels as plant_kernels
 from sim_plant.batch_encoders import BatchEncoders
 from sim_plant.dynamics import PlantState
 
@@ -186,7 +186,7 @@ def run_lanes(cases):
     all_position, any_position = bool(position.all()), bool(position.any())
 
     poses = [c.scenario.initial_pose for c in cases]
-    cls = batch_kernel.CompiledBatchPlant if batch_kernel.AVAILABLE else BatchPlant
+    cls = plant_kernels.CompiledBatchPlant if plant_kernels.AVAILABLE else BatchPlant
     plant = cls(plants, [PlantState(x_m=p[0], y_m=p[1], theta_rad=p[2]) for p in poses])
     encoders = BatchEncoders(plants)
     odom = BatchDeadReckoning([r.wheel_radius_m for r in robots], [r.half_track_m for r in robots],

@@ -1,6 +1,10 @@
 """What simulate_batch's forkserver preloads: batch_sim, with its compiled
 kernels loaded by one tiny run, so that every worker it forks starts with
-them instead of loading them itself (about 0.35 s each, measured)."""
+them instead of loading them itself (about 0.35 s each, measured). A
+warm-up that fails only costs that time: the workers load them then."""
 from hfuzzy_nav.tools.batch_sim import warm_kernels
 
-warm_kernels()
+try:
+    warm_kernels()
+except Exception:   # noqa: BLE001 - an optimisation; the server must come up regardless
+    pass

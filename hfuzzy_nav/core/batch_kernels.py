@@ -5,7 +5,7 @@ FuzzySystem._evaluate_partitions' formulas (TermSet.adjacent_memberships,
 the four adjacent rules summed rows then columns ascending), one lane at a
 time in a numba loop instead of some forty numpy passes over the lanes.
 Its arithmetic is the scalar's, in the scalar's order, so results agree
-bit for bit with the numpy path (test_compiled pins it).
+bit for bit with the numpy path (test_batch_kernels pins it).
 
 `nearest_candidates` is the evaluation step of batch_metrics.nearest_fast:
 each point against its grid cell's candidate segments, with
