@@ -159,7 +159,7 @@ def test_dead_reckoning_equals_the_numpy_path(monkeypatch, integration):
 
 
 def test_the_environment_switches_the_kernels_off():
-    code = ('from hfuzzy_nav.core import batch_kernels as a; from sim_plant import batch_kernels as b; '
+    code = ('from hfuzzy_nav.core import batch_kernels as a; from sim_plant import batch_dynamics_kernel as b; '
             'print(a.AVAILABLE, b.AVAILABLE)')
     for value, want in (('0', 'False False'), ('1', 'True True')):
         env = dict(os.environ, HFUZZY_NAV_COMPILED=value)

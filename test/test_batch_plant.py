@@ -15,13 +15,13 @@ import numpy as np
 import pytest
 
 import sim_plant.batch_dynamics as batch_dynamics
-from sim_plant import batch_kernels
+from sim_plant import batch_dynamics_kernel as plant_kernel
 from sim_plant.batch_dynamics import BatchPlant, exact_steps
-from sim_plant.batch_kernels import CompiledBatchPlant
+from sim_plant.batch_dynamics_kernel import CompiledBatchPlant
 from sim_plant.dynamics import DiffDrivePlant, PlantState, continuous_model, discretise
 from sim_plant.robot import load_robot
 
-needs_numba = pytest.mark.skipif(not batch_kernels.AVAILABLE, reason='numba is not installed')
+needs_numba = pytest.mark.skipif(not plant_kernel.AVAILABLE, reason='numba is not installed')
 BOTH = [BatchPlant, pytest.param(CompiledBatchPlant, marks=needs_numba)]
 
 FIELDS = ('t_s', 'x_m', 'y_m', 'theta_rad', 'v_mps', 'w_radps', 'left_A', 'right_A',
@@ -178,7 +178,7 @@ def test_large_turns_per_step_equal_the_scalar_plants_compiled():
     def spin(k, h, n):
         return np.full(n, 48.0), np.full(n, -48.0) * (1.0 if k < 60 else -0.5)
     batch, _, _ = compare(robots, steps=120, volts=spin, plant=CompiledBatchPlant)
-    assert np.max(np.abs(batch.w_radps)) * 0.05 / 2 > batch_kernels.SMALL_ANGLE_RAD
+    assert np.max(np.abs(batch.w_radps)) * 0.05 / 2 > plant_kernel.SMALL_ANGLE_RAD
 
 
 def test_the_rotation_series_equals_cos_and_sin():
@@ -290,7 +290,7 @@ def benchmark(sizes=(1_000, 10_000), steps=200):
                     disturbance_torque_Nm=float(rng.uniform(0, 500)),
                     left_slip_ratio=float(rng.uniform(0, 0.5))) for _ in range(n)]
 
-    kinds = [BatchPlant] + ([CompiledBatchPlant] if batch_kernels.AVAILABLE else [])
+    kinds = [BatchPlant] + ([CompiledBatchPlant] if plant_kernel.AVAILABLE else [])
     for n in sizes:
         for (label, robots), kind in ((m, k) for m in mixes(n) for k in kinds):
             label = f'{kind.__name__}: {label}'

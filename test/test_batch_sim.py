@@ -9,7 +9,7 @@ import pytest
 
 from hfuzzy_nav.core import batch_kernels as core_kernels
 from hfuzzy_nav.core.scenarios import builtin_scenarios
-from sim_plant import batch_kernels as plant_kernels
+from sim_plant import batch_dynamics_kernel as plant_kernels
 from hfuzzy_nav.tools.batch_sim import saturated_fraction, simulate_batch
 from hfuzzy_nav.tools.simulate import LOG_COLUMNS, load_run_inputs, simulate
 

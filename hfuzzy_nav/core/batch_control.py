@@ -4,7 +4,9 @@ of presets that share a structure and may differ in every value.
 
 Each class mirrors its scalar original formula for formula (dead_reckoning,
 fuzzy, steering, baselines, velocity_control), so a lane agrees with the
-scalar run to rounding; test_batch_sim pins whole runs to 1e-6 m.
+scalar run to rounding; test_batch_sim pins whole runs to 1e-6 m. Where
+numba is there, the fuzzy systems' evaluation and dead reckoning run as
+compiled loops over the lanes (core/batch_kernels.py), the same numbers.
 """
 import math
 

@@ -1,23 +1,28 @@
 """Compiled loops over lanes for the batch simulator's hottest numpy paths.
 
+Each stands in for a numpy path over all the lanes that makes a pass per
+operation; a compiled loop does a lane's few operations at once. They are
+checked against those paths in test_batch_kernels.
+
 `fuzzy_partitions` is BatchFuzzySystem.evaluate for partition term sets:
 FuzzySystem._evaluate_partitions' formulas (TermSet.adjacent_memberships,
-the four adjacent rules summed rows then columns ascending), one lane at a
-time in a numba loop instead of some forty numpy passes over the lanes.
-Its arithmetic is the scalar's, in the scalar's order, so results agree
-bit for bit with the numpy path (test_batch_kernels pins it).
+the four adjacent rules summed rows then columns ascending), the numpy
+path's operations in its order: bit for bit.
 
-`nearest_candidates` is the evaluation step of batch_metrics.nearest_fast:
-each point against its grid cell's candidate segments, with
-SampledReference.nearest's formulas, the lowest index winning a tie.
+`grid_slots` and `nearest_candidates` are the binning and the evaluation
+step of batch_metrics.nearest_fast: each point against its grid cell's
+candidate segments, with SampledReference.nearest's formulas, the lowest
+index winning a tie: bit for bit.
 
 `lane_metrics` is the per-lane reduction of batch_metrics.
 tracking_metrics_batch (maxima, root mean squares, overshoot, settling)
 in one pass over each lane's samples instead of a dozen (L, n) temporaries;
-a NaN propagates through the maxima as through numpy's.
+a NaN propagates through the maxima as through numpy's; the means are sums
+in order, not pairwise (within 1e-12).
 
 `dead_reckoning` is BatchDeadReckoning.update's arithmetic per lane (the
-same series for small angles, decided per lane rather than per batch).
+same series for small angles, decided per lane rather than per batch:
+within 1e-12).
 
 numba is optional: without it `AVAILABLE` is False and the numpy paths run.
 """

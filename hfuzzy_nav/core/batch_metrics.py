@@ -17,7 +17,9 @@ only its cell's few candidates, with the scalar's own formulas, and the
 lowest index wins a tie as np.argmin's does. Points the grid cannot settle
 (outside it, in a cell the check fails for) try k nearest vertices of their
 own, verified the same way; what is left, and any non-finite point, goes to
-SampledReference.nearest itself.
+SampledReference.nearest itself. Where numba is there, the binning, each
+point's candidates and the per-lane reductions of the metrics are compiled
+loops (core/batch_kernels.py), the same numbers.
 """
 import math
 import os

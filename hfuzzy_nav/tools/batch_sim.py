@@ -2,10 +2,12 @@
 
 Each case is a RunInputs (scenario, preset, robot the controllers read,
 plant). Cases whose presets share a structure (core.batch_control.
-structure_key) run in lockstep as the lanes of one numpy batch, each lane
-with its own scenario, plant and preset values, sharing no state. Each
-lane's metrics equal the scalar `sim` of the same case (test_batch_sim
-pins this to 1e-6 m).
+structure_key) run in lockstep as the lanes of one batch, each lane with
+its own scenario, plant and preset values, sharing no state: numpy arrays,
+stepped by compiled loops over the lanes where numba is installed
+(CompiledBatchPlant, core/batch_kernels.py) and by numpy alone otherwise.
+Each lane's metrics equal the scalar `sim` of the same case (test_batch_sim
+pins this to 1e-6 m, on both paths).
 """
 import math
 import time
@@ -19,7 +21,7 @@ from hfuzzy_nav.core.reference import PathReference, SampledReference
 from hfuzzy_nav.core.batch_metrics import tracking_metrics_batch
 from hfuzzy_nav.tools.simulate import RunInputs
 from sim_plant.batch_dynamics import BatchPlant
-from sim_plant import batch_kernels as plant_kernels
+from sim_plant import batch_dynamics_kernel as plant_kernels
 from sim_plant.batch_encoders import BatchEncoders
 from sim_plant.dynamics import PlantState
 

@@ -3,11 +3,12 @@
 `CompiledBatchPlant` has BatchPlant's interface and DiffDrivePlant.step's
 formulas, written out per lane in a numba kernel: each lane's coefficients
 are loaded once per control step and its substeps run in registers, where
-the numpy BatchPlant streams every coefficient matrix through memory once
-per substep (the batch simulator's largest cost at 10,000 lanes). Being the
-scalar's own arithmetic in the scalar's order, a lane follows
-DiffDrivePlant to the last bits (test_batch_plant pins 1e-9 over thousands
-of steps, as for BatchPlant).
+the numpy BatchPlant makes some sixty passes over all the lanes per
+substep. It departs from the scalar's arithmetic only in rounding:
+multiply-adds fused, constant factors multiplied out, tanh from one exp
+where it is not +-1, the heading's cos and sin rotated through a call's
+substeps. A lane follows DiffDrivePlant within 1e-9 over thousands of
+steps (test_batch_plant, as for BatchPlant).
 
 numba is what makes it compiled; without numba (`AVAILABLE` False) the
 batch simulator uses the numpy BatchPlant.
@@ -33,7 +34,6 @@ V, W, IL, IR, TH, X, Y, WL, WR, T = range(10)
 (B, RHO_L, RHO_R, BETA, MCD, COULOMB, EPS, SLOPE_F, SLOPE_T, DOWNHILL, DIST_F, DIST_T,
  DIST_OMEGA, SUPPLY) = range(14)
 
-
 SMALL_ANGLE_RAD = 0.05   # half turns below it: the series are exact to rounding (next term < 1e-17)
 TANH_ONE = 22.0          # tanh is 1 to double precision beyond (glibc's tanh returns 1 there)
 
@@ -51,7 +51,7 @@ def _tanh(x):
 def _step_lanes(substeps, h, group, phi, g0, g1, par, s, left_V, right_V):
     """`substeps` DiffDrivePlant.step calls for every lane k, with lane k's
     coefficients phi/g0/g1[group[k]], parameters par[:, k] and state s[:, k]: the
-    scalar's formulas in its order, the state in registers through the substeps.
+    scalar's formulas, the state in registers through the substeps.
     Arrays are indexed, never sliced (a slice costs a reference count); helpers
     returning the state as a tuple measured 30 % slower than this one body."""
     for k in range(s.shape[1]):
@@ -146,6 +146,7 @@ def _step_lanes(substeps, h, group, phi, g0, g1, par, s, left_V, right_V):
             t += h
         s[V, k], s[W, k], s[IL, k], s[IR, k], s[TH, k] = v, w, il, ir, th
         s[X, k], s[Y, k], s[WL, k], s[WR, k], s[T, k] = x, y, wl, wr, t
+
 
 if AVAILABLE:
     _tanh = numba.njit(cache=True, inline='always')(_tanh)
