@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from hfuzzy_nav import cli
+from hfuzzy_nav.core import batch_kernels as core_kernels
 from hfuzzy_nav.core.errors import HfuzzyError
 from hfuzzy_nav.core.presets import (BUILTIN_PRESETS, PRESET_SCHEMA, TUNED_BY_LOOPS,
                                      TUNED_BY_STEERING, load_preset, load_preset_dict, preset_path,
@@ -285,14 +286,29 @@ def test_the_tuned_preset_loads_and_reproduces_its_best_trial(local, capsys):
     import yaml
     extends = yaml.safe_load(path.read_text())['extends']
     assert (path.parent / extends).resolve() == preset_path('enhanced').resolve()
+    best_cell = study['best']['cells'][0]
+    assert math.isclose(study['best']['value'], tuning.cell_objective(
+        best_cell['max_position_error_m'], best_cell['saturated_fraction']))
+    # The batch simulator gives the loaded preset's lane the trial's numbers exactly: with
+    # the kernels a lane does not depend on its batch-mates (numpy decides some series
+    # per batch, a rounding's worth).
+    again = tuning.evaluate_cells(preset.data, tuning.named_cells(['left_turn'], ['nominal']))
+    tol = 0.0 if core_kernels.AVAILABLE else 1e-12
+    assert abs(again['cells'][0]['max_position_error_m'] - best_cell['max_position_error_m']) <= tol
+    # `sim`, the scalar loop, agrees to rounding, as far as rounding reaches in this run:
+    # this seed's best is a high-gain preset whose run moves by ~1e-4 m when its start
+    # moves by 1e-12 m (rounding_spread_m, measured by tune).
+    spread = study['best']['rounding_spread_m']
+    assert 0.0 <= spread < 0.01
     assert cli.main(['sim', 'left_turn', '--controller', str(path), '--json',
                      str(out / 'sim.json')]) == 0
     capsys.readouterr()
     sim = json.loads((out / 'sim.json').read_text())
-    best_cell = study['best']['cells'][0]
-    assert sim['max_position_error_m'] == pytest.approx(best_cell['max_position_error_m'], abs=1e-9)
-    assert math.isclose(study['best']['value'], tuning.cell_objective(
-        best_cell['max_position_error_m'], best_cell['saturated_fraction']))
+    assert sim['max_position_error_m'] == pytest.approx(best_cell['max_position_error_m'],
+                                                        abs=max(1e-9, 3.0 * spread))
+    with capsys.disabled():
+        print(f"\n  best trial: sim - batch {sim['max_position_error_m'] - best_cell['max_position_error_m']:+.2g} m, "
+              f"rounding spread {spread:.2g} m")
 
 
 def test_one_worker_gives_the_same_best(local, tmp_path, capsys):

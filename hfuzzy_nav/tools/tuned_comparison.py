@@ -210,11 +210,16 @@ def tuned_markdown(result):
         _table(lines, ['controller', 'untuned p50 / p95 / max', 'tuned p50 / p95 / max',
                        'draws won, tuned'], rows)
         lines.append('')
-    lines += ['## Tuned values', '']
+    lines += ['## Tuned values', '', 'Rounding sensitivity: how far the best trial\'s max '
+              'position error moves when every start moves by '
+              f'{tuning.ROUNDING_OFFSET_M:g} m (measured on the tuning cells; a chaotic, '
+              'high-gain preset moves far, and its figures hold only to about that).', '']
     for c in ctrls:
         best = studies[c]['best']
-        lines.append(f"- **{c}** (trial {best['number']}): " + ', '.join(
-            f'`{k}` {v:.4g}' for k, v in best['params'].items()))
+        spread = best.get('rounding_spread_m')
+        lines.append(f"- **{c}** (trial {best['number']}"
+                     + (f'; rounding sensitivity {spread:.2g} m' if spread is not None else '')
+                     + '): ' + ', '.join(f'`{k}` {v:.4g}' for k, v in best['params'].items()))
     return '\n'.join(lines) + '\n'
 
 

@@ -34,6 +34,7 @@ The workers must import this package (the same venv) and read the robot file
 at the same path; the preset travels as data."""
 import contextlib
 import copy
+import dataclasses
 import logging
 import math
 import os
@@ -113,12 +114,13 @@ def _failure(error, wall):
     return {'value': None, 'error': error, 'cells': [], 'wall_time_s': wall}
 
 
-def evaluate_many(preset_datas, cells, robot_file=None, sources=None):
+def evaluate_many(preset_datas, cells, robot_file=None, sources=None, start_offset_m=0.0):
     """Pure: every preset of `preset_datas` (mappings as load_preset_dict gives; one
     structure) on every cell [(scenario name, case label, plant overrides)], all the runs
     in one simulate_batch call (its lanes). One result per preset, in order: {'value':
     objective, 'error': None, 'cells': [...], 'wall_time_s': the call's}, or value None and
-    the error when the preset is refused (ConfigError) or one of its runs is not finite."""
+    the error when the preset is refused (ConfigError) or one of its runs is not finite.
+    start_offset_m moves every scenario's start along x (rounding_spread)."""
     from hfuzzy_nav.tools.batch_sim import RunInputs, simulate_batch
     from sim_plant.robot import load_robot_dict, robot_from_dict
     t0 = time.perf_counter()
@@ -134,6 +136,10 @@ def evaluate_many(preset_datas, cells, robot_file=None, sources=None):
     base, path = load_robot_dict(robot_file)
     model = robot_from_dict(base, path)     # what the controllers read; the cases perturb the plant
     scenarios = {name: load_scenario(name) for name in dict.fromkeys(c[0] for c in cells)}
+    if start_offset_m:
+        scenarios = {name: dataclasses.replace(sc, initial_pose=(
+            sc.initial_pose[0] + start_offset_m,) + tuple(sc.initial_pose[1:]))
+            for name, sc in scenarios.items()}
     plants = [robot_from_dict(deep_merge(base, deep_merge(scenarios[s].plant_overrides, ov)),
                               f'{path} with {label}') for s, label, ov in cells]
     runs = [RunInputs(scenarios[s], preset, model, plant)
@@ -187,6 +193,25 @@ def evaluate_cells(preset_data, cells, robot_file=None, source='preset'):
 def evaluate_preset(preset_data, scenarios, cases, robot_file=None, source='preset'):
     """evaluate_trials of one preset."""
     return evaluate_trials([preset_data], scenarios, cases, robot_file, [source])[0]
+
+
+ROUNDING_OFFSET_M = 1e-12    # a start this much off: rounding's size, far below any tolerance
+ROUNDING_WARN_M = 1e-6
+
+
+def rounding_spread(preset_data, cells, reference_cells, robot_file=None):
+    """The largest change of a cell's max position error when every start moves by
+    +-ROUNDING_OFFSET_M: how far rounding alone can move the figures of this preset.
+    A high-gain preset can be chaotic: then no two implementations, nor two builds of
+    one, agree on its runs to much better than this."""
+    worst = 0.0
+    for offset in (ROUNDING_OFFSET_M, -ROUNDING_OFFSET_M):
+        moved = evaluate_many([preset_data], cells, robot_file, start_offset_m=offset)[0]
+        if moved['error']:
+            return math.inf
+        for a, b in zip(moved['cells'], reference_cells):
+            worst = max(worst, abs(a['max_position_error_m'] - b['max_position_error_m']))
+    return worst
 
 
 # ---------------------------------------------------------------- the cluster
@@ -329,6 +354,12 @@ def run_study(client, preset_name, scenarios=DEFAULT_SCENARIOS, cases=DEFAULT_CA
         untuned_value = client.submit(evaluate_trials, [base_data], scenarios, cases, robot_file,
                                       [f'{base.name} untuned']).result()[0]['value']
     tuned_data = deep_merge(base_data, unflatten(best['params']))
+    best['rounding_spread_m'] = rounding_spread(
+        tuned_data, named_cells(scenarios, cases, robot_file), best['cells'], robot_file)
+    if best['rounding_spread_m'] > ROUNDING_WARN_M:
+        say(f"tune {base.name}: WARNING: the best trial is sensitive to rounding: starts moved "
+            f"by {ROUNDING_OFFSET_M:g} m move its max position error by up to "
+            f"{best['rounding_spread_m']:.2g} m, so its figures hold to about that (in `sim` too)")
     if untuned_value is not None and best['value'] > untuned_value:
         # Only when the untuned values lie outside the ranges (trial 0 was not the untuned preset).
         say(f'tune {base.name}: WARNING: no trial beat the untuned preset ({best["value"]:.5f} '
@@ -549,13 +580,18 @@ def tune_command(preset, robot_file=None, scenarios=DEFAULT_SCENARIOS, cases=DEF
             f"Tuned on {', '.join(record['scenarios'])} x {', '.join(record['cases'])}: "
             f"{trials} trials (seed {seed}, rounds of {batch}); best {record['best']['value']:.5f} "
             f"(trial {record['best']['number']}) against {_num(record['untuned_value'])} untuned; "
-            f"{record['trials_per_s']:.2f} trials/s measured on {record['cluster']}.\n\n")
+            f"{record['trials_per_s']:.2f} trials/s measured on {record['cluster']}.\n"
+            f"Rounding sensitivity of the best trial: starts moved by {ROUNDING_OFFSET_M:g} m "
+            f"move its max position error by up to {record['best']['rounding_spread_m']:.2g} m "
+            "(measured; its figures hold to about that).\n\n")
     md_path, json_path = out / 'evaluation.md', out / 'study.json'
     write_text(md_path, head + md)
     write_json(json_path, public(record))
     print(f'objective: {OBJECTIVE}')
     print(f"best {record['best']['value']:.5f} (trial {record['best']['number']} of {trials}), "
           f"untuned {_num(record['untuned_value'])}; {record['failed_trials']} failed trials")
+    print(f"rounding sensitivity: starts moved by {ROUNDING_OFFSET_M:g} m move the best's max "
+          f"position error by up to {record['best']['rounding_spread_m']:.2g} m")
     print(f"{record['trials_per_s']:.2f} trials/s ({trials} trials in {record['wall_time_s']:.1f} s "
           f"on {record['cluster']})")
     for k, v in record['best']['params'].items():
