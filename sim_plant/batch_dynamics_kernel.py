@@ -40,7 +40,7 @@ TANH_ONE = 22.0          # tanh is 1 to double precision beyond (glibc's tanh re
 
 def _tanh(x):
     """tanh: +-1 where it is (the wheels turn fast: most Coulomb arguments), else from
-    one exp, 6 ns here against math.tanh's 19 and within 1e-16 of it absolutely."""
+    one exp: 6 ns here against math.tanh's 19, within 2.3e-16 of it (measured)."""
     a = abs(x)
     if a >= TANH_ONE:
         return math.copysign(1.0, x)

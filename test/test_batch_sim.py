@@ -87,6 +87,21 @@ def test_lanes_may_differ_in_preset_values():
     compare(cases)
 
 
+@pytest.mark.skipif(not (core_kernels.AVAILABLE and plant_kernels.AVAILABLE),
+                    reason='numba is not installed')
+def test_with_the_kernels_a_lane_does_not_depend_on_its_batch_mates():
+    """Every metric of a lane alone equals, bit for bit, the same lane among others
+    (other scenarios, plants and preset values; numpy alone picks some series per
+    batch, which moves lanes by a rounding)."""
+    cases = [c[-1] for c in cases_for(('enhanced',))]
+    together = simulate_batch(cases + [load_run_inputs('s_curve', 'enhanced',
+                                                       ['steering.lookahead_m=0.2'])])
+    for k in (0, 4, 11, 20):
+        alone = simulate_batch([cases[k]])
+        assert alone.metrics[0] == together.metrics[k], k
+        assert alone.saturated_fraction[0] == together.saturated_fraction[k], k
+
+
 def test_results_come_back_in_the_callers_order():
     names = ['left_turn', 's_curve', 'left_turn']
     presets = ['kanayama', 'paper', 'enhanced']

@@ -189,15 +189,17 @@ class BatchFuzzySystem:
                         for o in range(len(s0.centres))]      # (N, R, C) for the general path
         self._compiled = None
         if kernels.AVAILABLE and self.partitions:
+            # The kernel's arrays: a column per lane, or one that all lanes share.
             def terms(t):
                 m = 1 if t.shared else self.n
-                arrs = tuple(np.ascontiguousarray(arr[..., :m]) for arr in (t.lo, t.hi, t.a, t.b, t.c))
+                arrs = tuple(np.ascontiguousarray(arr[..., :m])
+                             for arr in (t.lo, t.hi, t.a, t.b, t.c))
                 a, b, c = arrs[2:]
                 clampable = bool(np.all(c[:-1] - b[:-1] > 0.0) and np.all(b[1:] - a[1:] > 0.0))
                 return arrs + (clampable,)
             m = 1 if self.shared else self.n
-            self._compiled = (terms(self.rows), terms(self.columns),
-                              np.ascontiguousarray(np.stack(self.grids).reshape(len(self.grids), m, cells)))
+            grids = np.stack(self.grids).reshape(len(self.grids), m, cells)
+            self._compiled = (terms(self.rows), terms(self.columns), np.ascontiguousarray(grids))
 
     def _weight(self, mi, mj):
         return mi * mj if self.product else np.minimum(mi, mj)

@@ -125,7 +125,8 @@ def plan_batches(cases, max_lanes=MAX_LANES, workers=1):
 
 def simulate_batch(cases, max_lanes=MAX_LANES, workers=1):
     """BatchResult of every RunInputs in `cases`, in their order. With
-    workers > 1 the batches run in that many processes."""
+    workers > 1 the batches run in that many processes: this one and
+    workers - 1 children of a forkserver (started on the first such call)."""
     t0 = time.perf_counter()
     cases = list(cases)
     metrics = [None] * len(cases)
