@@ -151,23 +151,30 @@ class _Linear:
                 np.matmul(block, inputs[:, sl], out=out[:, sl])
 
 
+def check_lanes(robots, states=None):
+    """(robots, states, plant_step_s) of a batch of plants, or ValueError: at least
+    one robot, a state (or None) per robot, one plant step for all."""
+    robots = list(robots)
+    n = len(robots)
+    if n == 0:
+        raise ValueError('a batch needs at least one robot')
+    states = [None] * n if states is None else list(states)
+    if len(states) != n:
+        raise ValueError(f'{len(states)} states for {n} robots')
+    steps = {r.plant_step_s for r in robots}
+    if len(steps) != 1:
+        raise ValueError(f'all lanes must share plant_step_s, got {sorted(steps)}')
+    return robots, states, steps.pop()
+
+
 class BatchPlant:
     """N robots: voltages in, (N,) arrays of pose, velocities, currents and wheel angles."""
 
     def __init__(self, robots, states=None):
-        robots = list(robots)
-        n = len(robots)
-        if n == 0:
-            raise ValueError('a batch needs at least one robot')
-        states = [None] * n if states is None else list(states)
-        if len(states) != n:
-            raise ValueError(f'{len(states)} states for {n} robots')
-        steps = {r.plant_step_s for r in robots}
-        if len(steps) != 1:
-            raise ValueError(f'all lanes must share plant_step_s, got {sorted(steps)}')
-        self.n = n
+        robots, states, h = check_lanes(robots, states)
+        n = self.n = len(robots)
         self.robots = robots
-        self.step_s = h = steps.pop()
+        self.step_s = h
         # Identical robots share one discretisation (RobotParams is frozen, so hashable).
         ids = {}
         group = np.array([ids.setdefault(r, len(ids)) for r in robots])

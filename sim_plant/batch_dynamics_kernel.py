@@ -18,7 +18,7 @@ import os
 
 import numpy as np
 
-from sim_plant.batch_dynamics import exact_steps
+from sim_plant.batch_dynamics import check_lanes, exact_steps
 from sim_plant.dynamics import GRAVITY_MPS2, PlantState
 
 try:
@@ -48,6 +48,28 @@ def _tanh(x):
     return math.copysign((1.0 - e) / (1.0 + e), x)
 
 
+def _nonlinear(v, w, th, t, nl):
+    """DiffDrivePlant.nonlinear_inputs(v, w, th, t): (F_n, T_n), term for term, with the
+    lane's constants nl (its constant factors multiplied out, see _step_lanes)."""
+    mcd, coulomb, targ_l, targ_r, bc, bbc, b, slope_f, slope_t, downhill, dist_f, dist_t, omega = nl
+    force = mcd * w * w
+    torque = -mcd * w * v
+    if coulomb != 0.0:
+        cl = _tanh(targ_l * (v - b * w))
+        cr = _tanh(targ_r * (v + b * w))
+        force -= bc * (cl + cr)
+        torque -= bbc * (cr - cl)
+    if slope_f != 0.0:
+        rel = downhill - th
+        force += slope_f * math.cos(rel)
+        torque += slope_t * math.sin(rel)
+    if dist_f != 0.0 or dist_t != 0.0:
+        phase = omega * t
+        force += dist_f * math.sin(phase)
+        torque += dist_t * math.sin(phase + 1.0)
+    return force, torque
+
+
 def _step_lanes(substeps, h, group, phi, g0, g1, par, s, left_V, right_V):
     """`substeps` DiffDrivePlant.step calls for every lane k, with lane k's
     coefficients phi/g0/g1[group[k]], parameters par[:, k] and state s[:, k]: the
@@ -63,8 +85,8 @@ def _step_lanes(substeps, h, group, phi, g0, g1, par, s, left_V, right_V):
         # chain that each substep waits for.
         targ_l, targ_r = rho_l / eps, rho_r / eps
         bc, bbc = beta * coulomb, beta * b * coulomb
-        slope_f, slope_t, downhill = par[SLOPE_F, k], par[SLOPE_T, k], par[DOWNHILL, k]
-        dist_f, dist_t, omega = par[DIST_F, k], par[DIST_T, k], par[DIST_OMEGA, k]
+        nl = (mcd, coulomb, targ_l, targ_r, bc, bbc, b, par[SLOPE_F, k], par[SLOPE_T, k],
+              par[DOWNHILL, k], par[DIST_F, k], par[DIST_T, k], par[DIST_OMEGA, k])
         ul, ur = left_V[k], right_V[k]
         ul = -supply if ul < -supply else supply if ul > supply else ul
         ur = -supply if ur < -supply else supply if ur > supply else ur
@@ -72,22 +94,7 @@ def _step_lanes(substeps, h, group, phi, g0, g1, par, s, left_V, right_V):
         x, y, wl, wr, t = s[X, k], s[Y, k], s[WL, k], s[WR, k], s[T, k]
         ec, es = math.cos(th), math.sin(th)
         for _ in range(substeps):
-            # nonlinear_inputs(v, w, th, t), term for term
-            f0 = mcd * w * w
-            t0 = -mcd * w * v
-            if coulomb != 0.0:
-                cl = _tanh(targ_l * (v - b * w))
-                cr = _tanh(targ_r * (v + b * w))
-                f0 -= bc * (cl + cr)
-                t0 -= bbc * (cr - cl)
-            if slope_f != 0.0:
-                rel = downhill - th
-                f0 += slope_f * math.cos(rel)
-                t0 += slope_t * math.sin(rel)
-            if dist_f != 0.0 or dist_t != 0.0:
-                phase = omega * t
-                f0 += dist_f * math.sin(phase)
-                t0 += dist_t * math.sin(phase + 1.0)
+            f0, t0 = _nonlinear(v, w, th, t, nl)
             v1 = (phi[g, 0, 0] * v + phi[g, 0, 1] * w + phi[g, 0, 2] * il + phi[g, 0, 3] * ir + phi[g, 0, 5] * th
                   + g0[g, 0, 0] * ul + g0[g, 0, 1] * ur + g0[g, 0, 2] * f0 + g0[g, 0, 3] * t0)
             w1 = (phi[g, 1, 0] * v + phi[g, 1, 1] * w + phi[g, 1, 2] * il + phi[g, 1, 3] * ir + phi[g, 1, 5] * th
@@ -101,21 +108,7 @@ def _step_lanes(substeps, h, group, phi, g0, g1, par, s, left_V, right_V):
             th1 = (phi[g, 5, 0] * v + phi[g, 5, 1] * w + phi[g, 5, 2] * il + phi[g, 5, 3] * ir + phi[g, 5, 5] * th
                    + g0[g, 5, 0] * ul + g0[g, 5, 1] * ur + g0[g, 5, 2] * f0 + g0[g, 5, 3] * t0)
             # Corrector: the nonlinear inputs at the predicted end of the step.
-            f1 = mcd * w1 * w1
-            t1 = -mcd * w1 * v1
-            if coulomb != 0.0:
-                cl = _tanh(targ_l * (v1 - b * w1))
-                cr = _tanh(targ_r * (v1 + b * w1))
-                f1 -= bc * (cl + cr)
-                t1 -= bbc * (cr - cl)
-            if slope_f != 0.0:
-                rel = downhill - th1
-                f1 += slope_f * math.cos(rel)
-                t1 += slope_t * math.sin(rel)
-            if dist_f != 0.0 or dist_t != 0.0:
-                phase = omega * (t + h)
-                f1 += dist_f * math.sin(phase)
-                t1 += dist_t * math.sin(phase + 1.0)
+            f1, t1 = _nonlinear(v1, w1, th1, t + h, nl)
             df, dt = f1 - f0, t1 - t0
             v1 += g1[g, 0, 2] * df + g1[g, 0, 3] * dt
             w1 += g1[g, 1, 2] * df + g1[g, 1, 3] * dt
@@ -150,6 +143,7 @@ def _step_lanes(substeps, h, group, phi, g0, g1, par, s, left_V, right_V):
 
 if AVAILABLE:
     _tanh = numba.njit(cache=True, inline='always')(_tanh)
+    _nonlinear = numba.njit(cache=True, inline='always', fastmath={'contract'})(_nonlinear)
     # cache: compiled once per machine, not per process (forkserver workers, test runs).
     # fastmath 'contract' only: multiply-adds fused (rounding differs from the scalar's
     # by an ulp per operation; 25 % faster here), no reassociation, no finite-math guesses.
@@ -164,19 +158,9 @@ class CompiledBatchPlant:
     def __init__(self, robots, states=None):
         if not AVAILABLE:
             raise RuntimeError('CompiledBatchPlant needs numba; BatchPlant runs without it')
-        robots = list(robots)
-        n = len(robots)
-        if n == 0:
-            raise ValueError('a batch needs at least one robot')
-        states = [None] * n if states is None else list(states)
-        if len(states) != n:
-            raise ValueError(f'{len(states)} states for {n} robots')
-        steps = {r.plant_step_s for r in robots}
-        if len(steps) != 1:
-            raise ValueError(f'all lanes must share plant_step_s, got {sorted(steps)}')
-        self.n = n
+        robots, states, self.step_s = check_lanes(robots, states)
+        n = self.n = len(robots)
         self.robots = robots
-        self.step_s = steps.pop()
         ids = {}
         self._group = np.array([ids.setdefault(r, len(ids)) for r in robots], dtype=np.int64)
         exact = exact_steps(list(ids))
