@@ -78,7 +78,7 @@ _EXACT_MAX = 1 << 15     # a Monte-Carlo batch of distinct plants, run per prese
 def exact_steps(robots):
     """[(Phi, Gamma0, Gamma1)] of each robot, as DiffDrivePlant builds them: those not
     cached from one continuous_model of their RobotStack and one stacked expm
-    (bit for bit the per-robot numbers, several times faster)."""
+    (bit for bit the per-robot numbers, about twice as fast)."""
     missing = list({r: None for r in robots if r not in _EXACT})
     if missing:
         with _one_blas_thread():

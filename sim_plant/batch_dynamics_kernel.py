@@ -10,24 +10,19 @@ where it is not +-1, the heading's cos and sin rotated through a call's
 substeps. A lane follows DiffDrivePlant within 1e-9 over thousands of
 steps (test_batch_plant, as for BatchPlant).
 
-numba is what makes it compiled; without numba (`AVAILABLE` False) the
-batch simulator uses the numpy BatchPlant.
+numba is what makes it compiled (core/batch_kernels.jit); without numba
+(`AVAILABLE` False) the batch simulator uses the numpy BatchPlant.
 """
 import math
-import os
 
 import numpy as np
 
+from hfuzzy_nav.core import batch_kernels
 from sim_plant.batch_dynamics import check_lanes, exact_steps
 from sim_plant.dynamics import GRAVITY_MPS2, PlantState
 
-try:
-    import numba
-except ImportError:     # the numpy BatchPlant serves instead
-    numba = None
-
-# HFUZZY_NAV_COMPILED=0 runs the numpy paths even where numba is installed.
-AVAILABLE = numba is not None and os.environ.get('HFUZZY_NAV_COMPILED', '1') != '0'
+# numba and HFUZZY_NAV_COMPILED=0 as for the core's kernels; False: the numpy BatchPlant.
+AVAILABLE = batch_kernels.AVAILABLE
 
 # Rows of the state array and of the per-lane parameter array.
 V, W, IL, IR, TH, X, Y, WL, WR, T = range(10)
@@ -142,12 +137,11 @@ def _step_lanes(substeps, h, group, phi, g0, g1, par, s, left_V, right_V):
 
 
 if AVAILABLE:
-    _tanh = numba.njit(cache=True, inline='always')(_tanh)
-    _nonlinear = numba.njit(cache=True, inline='always', fastmath={'contract'})(_nonlinear)
-    # cache: compiled once per machine, not per process (forkserver workers, test runs).
     # fastmath 'contract' only: multiply-adds fused (rounding differs from the scalar's
     # by an ulp per operation; 25 % faster here), no reassociation, no finite-math guesses.
-    _step_lanes = numba.njit(cache=True, nogil=True, fastmath={'contract'})(_step_lanes)
+    _tanh = batch_kernels.jit(_tanh, inline='always')
+    _nonlinear = batch_kernels.jit(_nonlinear, inline='always', fastmath={'contract'})
+    _step_lanes = batch_kernels.jit(_step_lanes, nogil=True, fastmath={'contract'})
 
 
 class CompiledBatchPlant:

@@ -150,12 +150,43 @@ def test_dead_reckoning_equals_the_numpy_path(monkeypatch, integration):
         # Slow and fast turns: some steps past the series' reach (|half| >= 0.05 rad).
         left = left + rng.uniform(0.0, 0.5, n) * (1 + 40 * (k % 500 == 3))
         right = right + rng.uniform(-0.2, 0.6, n)
+        heading = fast.theta_rad
         got = fast.update(left, right, 0.01)
         want = numpy_path(monkeypatch, lambda: plain.update(left, right, 0.01))
         for g, w in zip(got, want):
             assert np.max(np.abs(g - w)) <= 1e-12
-    for name in ('x_m', 'y_m', 'theta_rad', 'cos_th', 'sin_th'):
-        assert np.max(np.abs(getattr(fast, name) - getattr(plain, name))) <= 1e-9, name
+        for name in ('x_m', 'y_m', 'theta_rad', 'cos_th', 'sin_th'):
+            assert np.max(np.abs(getattr(fast, name) - getattr(plain, name))) <= 1e-12, (k, name)
+        # As on the numpy path, the heading is a new array: one kept from before stays
+        # (the first reading only sets the reference angles).
+        assert (heading is not fast.theta_rad) == (k > 0)
+
+
+def test_wrong_lane_counts_are_refused_not_read_past():
+    system = BatchFuzzySystem([load_preset('paper').loop_system] * 4)
+    for bad in (np.zeros(2), np.zeros(6)):
+        with pytest.raises(ValueError, match='expected 4 values'):
+            system.evaluate(bad, np.zeros(4))
+    assert np.all(np.isfinite(system.evaluate(0.1, np.full(4, 0.5))[0]))   # a scalar broadcasts
+    odom = BatchDeadReckoning([0.05] * 3, [0.2] * 3, 'exact_arc', [0.0] * 3, [0.0] * 3, [0.0] * 3)
+    odom.update(np.zeros(3), np.zeros(3), 0.01)
+    with pytest.raises(ValueError, match='expected 3 values'):
+        odom.update(np.zeros(5), np.zeros(5), 0.01)
+    ref = SampledReference.from_reference(load_scenario('s_curve').reference, step_s=0.01)
+    with pytest.raises(ValueError, match='3 x values for 2 y values'):
+        nearest_fast(ref, np.zeros(3), np.zeros(2))
+
+
+def test_without_a_writable_cache_the_kernels_compile_in_each_process(monkeypatch):
+    real = batch_kernels.numba.njit
+
+    def njit(*args, **options):
+        if options.get('cache'):
+            raise RuntimeError('cannot cache function: no locator available')
+        return real(*args, **options)
+    monkeypatch.setattr(batch_kernels.numba, 'njit', njit)
+    assert batch_kernels.jit(lambda x: 2.0 * x)(1.5) == 3.0
+    assert batch_kernels.jit(lambda x: 1.0 / x)(0.0) == np.inf     # error_model numpy
 
 
 def test_the_environment_switches_the_kernels_off():

@@ -296,8 +296,16 @@ def test_the_tuned_preset_loads_and_reproduces_its_best_trial(local, capsys):
     tol = 0.0 if core_kernels.AVAILABLE else 1e-12
     assert abs(again['cells'][0]['max_position_error_m'] - best_cell['max_position_error_m']) <= tol
     # `sim`, the scalar loop, agrees to rounding, as far as rounding reaches in this run:
-    # this seed's best is a high-gain preset whose run moves by ~1e-4 m when its start
-    # moves by 1e-12 m (rounding_spread_m, measured by tune).
+    # this seed's best is a high-gain preset whose run moves by 1.2e-3 m when its start
+    # moves by 1e-12 m (rounding_spread_m, measured by tune; a lower bound of rounding's
+    # reach: the numpy-only batch is 2.7e-3 m from the compiled one on it). Trial 0,
+    # the untuned preset, is well conditioned: there `sim` and the batch agree to 1e-9.
+    untuned_cell = study['history'][0]['cells'][0]
+    assert cli.main(['sim', 'left_turn', '--controller', 'enhanced', '--json',
+                     str(out / 'sim0.json')]) == 0
+    sim0 = json.loads((out / 'sim0.json').read_text())
+    assert sim0['max_position_error_m'] == pytest.approx(untuned_cell['max_position_error_m'],
+                                                         abs=1e-9)
     spread = study['best']['rounding_spread_m']
     assert 0.0 <= spread < 0.01
     assert cli.main(['sim', 'left_turn', '--controller', str(path), '--json',

@@ -192,14 +192,16 @@ class BatchFuzzySystem:
             # The kernel's arrays: a column per lane, or one that all lanes share.
             def terms(t):
                 m = 1 if t.shared else self.n
-                arrs = tuple(np.ascontiguousarray(arr[..., :m])
+                return tuple(np.ascontiguousarray(arr[..., :m])
                              for arr in (t.lo, t.hi, t.a, t.b, t.c))
-                a, b, c = arrs[2:]
-                clampable = bool(np.all(c[:-1] - b[:-1] > 0.0) and np.all(b[1:] - a[1:] > 0.0))
-                return arrs + (clampable,)
-            m = 1 if self.shared else self.n
-            grids = np.stack(self.grids).reshape(len(self.grids), m, cells)
-            self._compiled = (terms(self.rows), terms(self.columns), np.ascontiguousarray(grids))
+
+            def clampable(a, b, c):    # every falling and rising side of nonzero width
+                return bool(np.all(c[:-1] - b[:-1] > 0.0) and np.all(b[1:] - a[1:] > 0.0))
+            rows, cols = terms(self.rows), terms(self.columns)
+            if clampable(*rows[2:]) and clampable(*cols[2:]):
+                m = 1 if self.shared else self.n
+                grids = np.stack(self.grids).reshape(len(self.grids), m, cells)
+                self._compiled = (rows, cols, np.ascontiguousarray(grids))
 
     def _weight(self, mi, mj):
         return mi * mj if self.product else np.minimum(mi, mj)

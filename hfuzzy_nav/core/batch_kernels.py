@@ -40,10 +40,10 @@ except ImportError:
 AVAILABLE = numba is not None and os.environ.get('HFUZZY_NAV_COMPILED', '1') != '0'
 
 
-def _adjacent(x, lo, hi, a, b, c, col, clampable):
-    """(i, mu_i, mu_i+1) of term set column `col` of a, b, c (terms, sets) at x.
-    With every side of nonzero width (clampable), the where()s of the formulas are
-    clamps of the ratios to [0, 1]: the same numbers, without a branch to mispredict."""
+def _adjacent(x, lo, hi, a, b, c, col):
+    """(i, mu_i, mu_i+1) of term set column `col` of a, b, c (terms, sets) at x. Every
+    side has nonzero width (BatchFuzzySystem checks), so the where()s of the formulas
+    are clamps of the ratios to [0, 1]: the same numbers, without a branch."""
     x = lo if x < lo else hi if x > hi else x
     count = b.shape[0]
     i = -1
@@ -52,21 +52,13 @@ def _adjacent(x, lo, hi, a, b, c, col, clampable):
     i = 0 if i < 0 else count - 2 if i > count - 2 else i
     b_lo, c_lo = b[i, col], c[i, col]
     a_hi, b_hi = a[i + 1, col], b[i + 1, col]
-    if clampable:
-        mu_lo = min(max((c_lo - x) / (c_lo - b_lo), 0.0), 1.0)
-        mu_hi = min(max((x - a_hi) / (b_hi - a_hi), 0.0), 1.0)
-        return i, mu_lo, mu_hi
-    mu_lo = (c_lo - x) / (c_lo - b_lo) if x < c_lo else 0.0
-    mu_hi = (x - a_hi) / (b_hi - a_hi) if x > a_hi else 0.0
-    if x < b_lo:
-        mu_lo = 1.0
-    if x > b_hi:
-        mu_hi = 1.0
+    mu_lo = min(max((c_lo - x) / (c_lo - b_lo), 0.0), 1.0)
+    mu_hi = min(max((x - a_hi) / (b_hi - a_hi), 0.0), 1.0)
     return i, mu_lo, mu_hi
 
 
-def _fuzzy_partitions(rows, cols, r_lo, r_hi, ra, rb, rc, r_clamp, c_lo, c_hi, ca, cb, cc,
-                      c_clamp, grids, product, out):
+def _fuzzy_partitions(rows, cols, r_lo, r_hi, ra, rb, rc, c_lo, c_hi, ca, cb, cc, grids,
+                      product, out):
     """out[o, k]: output o of lane k's system at (rows[k], cols[k]). Term-set and
     grid arrays have one column per lane, or one column that every lane shares.
     A NaN input gives NaN outputs, as 0 / 0 does on the numpy path."""
@@ -83,8 +75,8 @@ def _fuzzy_partitions(rows, cols, r_lo, r_hi, ra, rb, rc, r_clamp, c_lo, c_hi, c
             for o in range(n_out):
                 out[o, k] = np.nan
             continue
-        ir, r0, r1 = _adjacent(x, r_lo[kr], r_hi[kr], ra, rb, rc, kr, r_clamp)
-        ic, c0, c1 = _adjacent(y, c_lo[kc], c_hi[kc], ca, cb, cc, kc, c_clamp)
+        ir, r0, r1 = _adjacent(x, r_lo[kr], r_hi[kr], ra, rb, rc, kr)
+        ic, c0, c1 = _adjacent(y, c_lo[kc], c_hi[kc], ca, cb, cc, kc)
         flat = ir * ncols + ic
         if product:
             w00, w01, w10, w11 = r0 * c0, r0 * c1, r1 * c0, r1 * c1
@@ -268,26 +260,48 @@ def _dead_reckoning(left, right, last_l, last_r, dt, r, two_b, exact, resync, x,
         v_out[k], w_out[k] = v, w
 
 
+def jit(fn, **options):
+    """numba.njit(fn) with the machine code cached beside the source (compiled once
+    per machine, not per process: forkserver workers, test runs), error_model numpy
+    (a division by zero gives inf or NaN, as numpy's does, not an exception). Where
+    no cache directory is writable (a read-only install without a writable home),
+    compiled in each process instead."""
+    try:
+        return numba.njit(cache=True, error_model='numpy', **options)(fn)
+    except RuntimeError:     # numba: "cannot cache function ...: no locator available"
+        return numba.njit(error_model='numpy', **options)(fn)
+
+
 if AVAILABLE:
-    _cos_sin = numba.njit(cache=True, inline='always')(_cos_sin)
-    _dead_reckoning = numba.njit(cache=True, nogil=True)(_dead_reckoning)
-    _grid_cells = numba.njit(cache=True, nogil=True)(_grid_cells)
-    _cell_slots = numba.njit(cache=True, nogil=True)(_cell_slots)
-    _max = numba.njit(cache=True, inline='always')(_max)
-    _lane_metrics = numba.njit(cache=True, nogil=True)(_lane_metrics)
-    _nearest_candidates = numba.njit(cache=True, nogil=True)(_nearest_candidates)
+    _cos_sin = jit(_cos_sin, inline='always')
+    _dead_reckoning = jit(_dead_reckoning, nogil=True)
+    _grid_cells = jit(_grid_cells, nogil=True)
+    _cell_slots = jit(_cell_slots, nogil=True)
+    _max = jit(_max, inline='always')
+    _lane_metrics = jit(_lane_metrics, nogil=True)
+    _nearest_candidates = jit(_nearest_candidates, nogil=True)
     # No fastmath: the numpy path's IEEE operations, one for one.
-    _adjacent = numba.njit(cache=True, inline='always')(_adjacent)
-    _fuzzy_partitions = numba.njit(cache=True, nogil=True)(_fuzzy_partitions)
+    _adjacent = jit(_adjacent, inline='always')
+    _fuzzy_partitions = jit(_fuzzy_partitions, nogil=True)
+
+
+def _lanes(values, n, what):
+    """values as a contiguous float (n,) array (a scalar broadcast), or a ValueError:
+    the kernels index by lane and check no bounds."""
+    try:
+        return np.ascontiguousarray(np.broadcast_to(np.asarray(values, dtype=float), (n,)))
+    except ValueError:
+        raise ValueError(f'{what}: expected {n} values (one per lane), got shape '
+                         f'{np.shape(values)}') from None
 
 
 def fuzzy_partitions(rows, cols, row_terms, col_terms, grids, product, out):
-    """Evaluate into out (outputs, N). row_terms / col_terms: (lo, hi, a, b, c,
-    clampable) with lo, hi of shape (M,), a, b, c (terms, M), M = N or 1, clampable
-    True when every rising and falling side has nonzero width; grids (outputs, M, cells)."""
-    _fuzzy_partitions(np.ascontiguousarray(rows, dtype=float),
-                      np.ascontiguousarray(cols, dtype=float), *row_terms, *col_terms, grids,
-                      bool(product), out)
+    """Evaluate into out (outputs, N). row_terms / col_terms: (lo, hi, a, b, c) with
+    lo, hi of shape (M,) and a, b, c (terms, M), M = N or 1, every rising and falling
+    side of nonzero width; grids (outputs, M, cells)."""
+    n = out.shape[1]
+    _fuzzy_partitions(_lanes(rows, n, 'row inputs'), _lanes(cols, n, 'column inputs'),
+                      *row_terms, *col_terms, grids, bool(product), out)
     return out
 
 
@@ -322,10 +336,14 @@ def grid_slots(px, py, x0, y0, h, nx, ny):
 
 def dead_reckoning(odom, last, left, right, dt_s, resync):
     """_dead_reckoning on a BatchDeadReckoning's arrays from the readings `last` to
-    left, right; returns (v, w)."""
-    v, w = np.empty_like(odom.x_m), np.empty_like(odom.x_m)
-    f = np.ascontiguousarray
-    _dead_reckoning(f(left, dtype=float), f(right, dtype=float), f(last[0], dtype=float),
-                    f(last[1], dtype=float), float(dt_s), odom.r, odom.two_b, odom.exact, bool(resync),
+    left, right; returns (v, w). As on the numpy path, x and y change in place and
+    the heading, its cos and its sin are new arrays."""
+    n = odom.x_m.size
+    v, w = np.empty(n), np.empty(n)
+    odom.theta_rad, odom.cos_th, odom.sin_th = (
+        odom.theta_rad.copy(), odom.cos_th.copy(), odom.sin_th.copy())
+    _dead_reckoning(_lanes(left, n, 'left wheel angles'), _lanes(right, n, 'right wheel angles'),
+                    _lanes(last[0], n, 'left wheel angles'), _lanes(last[1], n, 'right wheel angles'),
+                    float(dt_s), odom.r, odom.two_b, odom.exact, bool(resync),
                     odom.x_m, odom.y_m, odom.theta_rad, odom.cos_th, odom.sin_th, v, w)
     return v, w

@@ -258,6 +258,8 @@ def nearest_fast(reference, px, py, spacing_m=0.01):
     """reference.nearest(px, py, spacing_m), the same four arrays bit for bit, fast."""
     px = np.asarray(px, dtype=float).ravel()
     py = np.asarray(py, dtype=float).ravel()
+    if px.shape != py.shape:
+        raise ValueError(f'{px.size} x values for {py.size} y values')
     path = _path(reference, spacing_m)
     if path.degenerate or px.size == 0:
         return reference.nearest(px, py, spacing_m)

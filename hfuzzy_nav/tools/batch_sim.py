@@ -126,7 +126,8 @@ def plan_batches(cases, max_lanes=MAX_LANES, workers=1):
 def simulate_batch(cases, max_lanes=MAX_LANES, workers=1):
     """BatchResult of every RunInputs in `cases`, in their order. With
     workers > 1 the batches run in that many processes: this one and
-    workers - 1 children of a forkserver (started on the first such call)."""
+    workers - 1 children of a forkserver (started on the first such call), or
+    `workers` children when there are more batches than processes."""
     t0 = time.perf_counter()
     cases = list(cases)
     metrics = [None] * len(cases)
@@ -137,13 +138,17 @@ def simulate_batch(cases, max_lanes=MAX_LANES, workers=1):
         # forkserver, not fork: the caller may hold threads (DDS, BLAS) whose locks a
         # plain fork copies held, and a forked child then hangs on them. The server
         # imports this module and loads the compiled kernels once (warm_kernels), so
-        # its children start with them; this process runs the first job meanwhile.
+        # its children start with them. With a job per process, this one runs the first.
         import multiprocessing
         context = multiprocessing.get_context('forkserver')
         context.set_forkserver_preload(['hfuzzy_nav.tools.batch_sim_worker'])
-        with context.Pool(min(workers - 1, len(jobs) - 1)) as pool:
-            rest = pool.map_async(run_lanes, jobs[1:], chunksize=1)
-            results = [run_lanes(jobs[0])] + rest.get()
+        if len(jobs) <= workers:
+            with context.Pool(len(jobs) - 1) as pool:
+                rest = pool.map_async(run_lanes, jobs[1:], chunksize=1)
+                results = [run_lanes(jobs[0])] + rest.get()
+        else:   # more jobs than processes: all in the pool, which balances them
+            with context.Pool(workers) as pool:
+                results = pool.map(run_lanes, jobs, chunksize=1)
     else:
         results = [run_lanes(job) for job in jobs]
     for part, (m, s) in zip(batches, results):

@@ -195,20 +195,25 @@ def evaluate_preset(preset_data, scenarios, cases, robot_file=None, source='pres
     return evaluate_trials([preset_data], scenarios, cases, robot_file, [source])[0]
 
 
+def _spread_text(spread):
+    return 'an unknown amount (a moved run failed)' if spread is None else f'up to {spread:.2g} m'
+
+
 ROUNDING_OFFSET_M = 1e-12    # a start this much off: rounding's size, far below any tolerance
 ROUNDING_WARN_M = 1e-6
 
 
 def rounding_spread(preset_data, cells, reference_cells, robot_file=None):
     """The largest change of a cell's max position error when every start moves by
-    +-ROUNDING_OFFSET_M: how far rounding alone can move the figures of this preset.
-    A high-gain preset can be chaotic: then no two implementations, nor two builds of
-    one, agree on its runs to much better than this."""
+    +-ROUNDING_OFFSET_M: how far rounding alone can move the figures of this preset
+    (at least; None when a moved run fails). A high-gain preset can be chaotic: then
+    two implementations, or two builds of one, can be this far apart or further.
+    Runs in the calling process (a few lanes)."""
     worst = 0.0
     for offset in (ROUNDING_OFFSET_M, -ROUNDING_OFFSET_M):
         moved = evaluate_many([preset_data], cells, robot_file, start_offset_m=offset)[0]
         if moved['error']:
-            return math.inf
+            return None
         for a, b in zip(moved['cells'], reference_cells):
             worst = max(worst, abs(a['max_position_error_m'] - b['max_position_error_m']))
     return worst
@@ -356,10 +361,11 @@ def run_study(client, preset_name, scenarios=DEFAULT_SCENARIOS, cases=DEFAULT_CA
     tuned_data = deep_merge(base_data, unflatten(best['params']))
     best['rounding_spread_m'] = rounding_spread(
         tuned_data, named_cells(scenarios, cases, robot_file), best['cells'], robot_file)
-    if best['rounding_spread_m'] > ROUNDING_WARN_M:
+    if best['rounding_spread_m'] is None or best['rounding_spread_m'] > ROUNDING_WARN_M:
         say(f"tune {base.name}: WARNING: the best trial is sensitive to rounding: starts moved "
-            f"by {ROUNDING_OFFSET_M:g} m move its max position error by up to "
-            f"{best['rounding_spread_m']:.2g} m, so its figures hold to about that (in `sim` too)")
+            f"by {ROUNDING_OFFSET_M:g} m move its max position error by "
+            f"{_spread_text(best['rounding_spread_m'])}, so its figures hold to that at best "
+            "(in `sim` too)")
     if untuned_value is not None and best['value'] > untuned_value:
         # Only when the untuned values lie outside the ranges (trial 0 was not the untuned preset).
         say(f'tune {base.name}: WARNING: no trial beat the untuned preset ({best["value"]:.5f} '
@@ -582,8 +588,8 @@ def tune_command(preset, robot_file=None, scenarios=DEFAULT_SCENARIOS, cases=DEF
             f"(trial {record['best']['number']}) against {_num(record['untuned_value'])} untuned; "
             f"{record['trials_per_s']:.2f} trials/s measured on {record['cluster']}.\n"
             f"Rounding sensitivity of the best trial: starts moved by {ROUNDING_OFFSET_M:g} m "
-            f"move its max position error by up to {record['best']['rounding_spread_m']:.2g} m "
-            "(measured; its figures hold to about that).\n\n")
+            f"move its max position error by {_spread_text(record['best']['rounding_spread_m'])} "
+            "(measured; its figures hold to that at best).\n\n")
     md_path, json_path = out / 'evaluation.md', out / 'study.json'
     write_text(md_path, head + md)
     write_json(json_path, public(record))
@@ -591,7 +597,7 @@ def tune_command(preset, robot_file=None, scenarios=DEFAULT_SCENARIOS, cases=DEF
     print(f"best {record['best']['value']:.5f} (trial {record['best']['number']} of {trials}), "
           f"untuned {_num(record['untuned_value'])}; {record['failed_trials']} failed trials")
     print(f"rounding sensitivity: starts moved by {ROUNDING_OFFSET_M:g} m move the best's max "
-          f"position error by up to {record['best']['rounding_spread_m']:.2g} m")
+          f"position error by {_spread_text(record['best']['rounding_spread_m'])}")
     print(f"{record['trials_per_s']:.2f} trials/s ({trials} trials in {record['wall_time_s']:.1f} s "
           f"on {record['cluster']})")
     for k, v in record['best']['params'].items():
