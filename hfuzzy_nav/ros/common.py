@@ -69,8 +69,8 @@ class HfuzzyNode(GuardedNode):
 
     entry = None
 
-    def __init__(self):
-        super().__init__(self.entry.name)
+    def __init__(self, **node_options):      # rclpy Node options, for a node built in-process
+        super().__init__(self.entry.name, **node_options)
         self.active = False
         self.p = declare(self, self.entry.schema)
         self.dropped = {}           # what -> count

@@ -25,7 +25,7 @@ from std_msgs.msg import Float64MultiArray
 from hfuzzy_nav.core.dead_reckoning import WheelRates
 from hfuzzy_nav.core.errors import HfuzzyError
 from hfuzzy_nav.ros.common import HfuzzyNode, run, within
-from hfuzzy_nav.ros.conversions import odometry_msg, s_to_stamp, stamp_to_s
+from hfuzzy_nav.ros.conversions import odometry_msg, s_to_stamp
 from hfuzzy_nav.ros.graph import OVERLOAD_RATIO, node
 from hfuzzy_nav.ros.parameters import StartupError, declare_robot
 from hfuzzy_nav.ros.qos import CLOCK_QOS, CONTROL_QOS
@@ -37,8 +37,8 @@ from sim_plant.robot import robot_from_flat
 class DiffDriveSimNode(HfuzzyNode):
     entry = node('diff_drive_sim')
 
-    def __init__(self):
-        super().__init__()
+    def __init__(self, **node_options):
+        super().__init__(**node_options)
         values, _ = declare_robot(self, self.entry.robot_keys)
         try:
             self.robot = robot_from_flat(values, 'parameters')
@@ -117,7 +117,10 @@ class DiffDriveSimNode(HfuzzyNode):
             self.clock_pub.publish(clock)
         st = self.plant.state
         left, right = self.encoders.read(st.left_wheel_rad, st.right_wheel_rad)
-        vel = list(self.rates.update_stamped(stamp_to_s(stamp), left, right) or (0.0, 0.0))
+        # Over the simulated period the plant advanced, not the stamps: on wall
+        # time (no /clock) the timer's jitter would turn one period's encoder
+        # change over a short gap into a speed several times the real one.
+        vel = list(self.rates.update_stamped(self.sim_time_s, left, right) or (0.0, 0.0))
         js = JointState()
         js.header.stamp = stamp
         js.name = [self.p['left_joint'], self.p['right_joint']]
