@@ -21,11 +21,7 @@ Where the time goes, all of it on (N,) arrays with no per-lane loop:
 The state arrays are read-only views, because the phasors and the Coulomb
 arguments are caches of the state: change a lane through `set_state`.
 """
-import contextlib
-import ctypes
-import glob
 import math
-import os
 
 import numpy as np
 
@@ -46,31 +42,6 @@ _SINC_REACH2 = [0.0] + [(2.0 ** -56 * math.factorial(2 * k + 1)) ** (1.0 / k)
                         for k in range(1, 8)]     # of max(x^2)
 
 
-@contextlib.contextmanager
-def _one_blas_thread():
-    """scipy's OpenBLAS on one thread: with both cores busy, its second thread makes
-    each 14x14 expm of discretise take ~8 ms instead of ~40 us (measured here)."""
-    lib = None
-    try:
-        import scipy
-        for path in glob.glob(os.path.join(os.path.dirname(scipy.__file__), os.pardir,
-                                           'scipy.libs', '*openblas*')):
-            cand = ctypes.CDLL(path)
-            if hasattr(cand, 'scipy_openblas_set_num_threads'):
-                lib = cand
-                break
-    except (ImportError, OSError):
-        lib = None
-    before = lib.scipy_openblas_get_num_threads() if lib is not None else None
-    if lib is not None:
-        lib.scipy_openblas_set_num_threads(1)
-    try:
-        yield
-    finally:
-        if lib is not None:
-            lib.scipy_openblas_set_num_threads(before)
-
-
 _EXACT = {}              # robot -> (Phi, Gamma0, Gamma1)
 _EXACT_MAX = 1 << 15     # a Monte-Carlo batch of distinct plants, run per preset
 
@@ -81,9 +52,8 @@ def exact_steps(robots):
     (bit for bit the per-robot numbers, about twice as fast)."""
     missing = list({r: None for r in robots if r not in _EXACT})
     if missing:
-        with _one_blas_thread():
-            a, bm = continuous_model(RobotStack(missing))
-            phi, g0, g1 = discretise(a, bm, np.array([r.plant_step_s for r in missing]))
+        a, bm = continuous_model(RobotStack(missing))
+        phi, g0, g1 = discretise(a, bm, np.array([r.plant_step_s for r in missing]))
         if len(_EXACT) + len(missing) > _EXACT_MAX:
             _EXACT.clear()
         for k, r in enumerate(missing):

@@ -11,7 +11,12 @@ friction, slope, disturbance) enters as a force input that is linear over
 the step too, from a predictor-corrector pass: second-order accurate, and
 stable at any step however stiff the motors' L_a/R_a.
 """
+import contextlib
+import ctypes
+import functools
+import glob
 import math
+import os
 from dataclasses import dataclass
 
 import numpy as np
@@ -72,6 +77,38 @@ def continuous_model(robot):
     return a, bm
 
 
+@functools.cache
+def _scipy_openblas():
+    """scipy's bundled OpenBLAS (ctypes), or None where scipy links another BLAS."""
+    try:
+        import scipy
+        for path in sorted(glob.glob(os.path.join(os.path.dirname(scipy.__file__), os.pardir,
+                                                  'scipy.libs', '*openblas*'))):
+            lib = ctypes.CDLL(path)
+            if hasattr(lib, 'scipy_openblas_set_num_threads'):
+                return lib
+    except (ImportError, OSError):
+        pass
+    return None
+
+
+@contextlib.contextmanager
+def one_blas_thread():
+    """scipy's OpenBLAS on one thread. The result then does not hang on the thread
+    count: with 2 threads on an AVX2 machine the 14x14 products of expm split and
+    round differently (4e-19 here) from 1 thread. And it is faster: with both cores
+    busy, a second thread made each expm take ~8 ms instead of ~40 us (measured)."""
+    lib = _scipy_openblas()
+    before = lib.scipy_openblas_get_num_threads() if lib is not None else None
+    if lib is not None:
+        lib.scipy_openblas_set_num_threads(1)
+    try:
+        yield
+    finally:
+        if lib is not None:
+            lib.scipy_openblas_set_num_threads(before)
+
+
 def discretise(a, bm, step_s):
     """Phi, Gamma0, Gamma1 of z(h) = Phi z0 + Gamma0 q0 + Gamma1 (q1 - q0)
     for an input q linear over the step. With a trailing lane axis on a and bm
@@ -83,7 +120,8 @@ def discretise(a, bm, step_s):
     big[:n, :n] = a * step_s
     big[:n, n:n + m] = bm * step_s
     big[n:n + m, n + m:] = np.eye(m).reshape((m, m) + (1,) * len(lanes))
-    e = expm(np.moveaxis(big, (0, 1), (-2, -1)) if lanes else big)
+    with one_blas_thread():
+        e = expm(np.moveaxis(big, (0, 1), (-2, -1)) if lanes else big)
     return e[..., :n, :n], e[..., :n, n:n + m], e[..., :n, n + m:]
 
 

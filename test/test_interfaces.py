@@ -301,9 +301,13 @@ def test_tfmessage_crosses_processes(probe, spawn, jazzy):
     assert len(ours()[-1].transforms) == 1 and t.header.frame_id == 'odom'
     assert (t.transform.translation.x, t.transform.rotation.z, t.transform.rotation.w) == (1.5, 0.6, 0.8)
     assert t.header.stamp.sec > 0
-    # The remote publisher announces Jazzy's hash for its type.
-    info = [i for i in probe.node.get_publishers_info_by_topic('/tf')
-            if i.node_name == 'iface_test_tf_publisher']
+    # The remote publisher announces Jazzy's hash for its type. Its node name can
+    # reach the graph cache after its data (it travels on ros_discovery_info).
+    def info():
+        return [i for i in probe.node.get_publishers_info_by_topic('/tf')
+                if i.node_name == 'iface_test_tf_publisher']
+    probe.spin_until(lambda: info(), 20.0, "the publisher's node name in the graph")
+    info = info()
     assert len(info) == 1 and str(info[0].topic_type_hash) == jazzy.hash_rihs01('tf2_msgs/msg/TFMessage')
 
 
@@ -339,8 +343,11 @@ def test_followpath_goal_feedback_and_result_across_processes(probe, spawn, jazz
         probe.spin_for(0.2)  # feedback published just before the result may still be in flight
         assert feedback and math.isclose(feedback[0].distance_to_goal, 5.0, rel_tol=1e-6)
         assert feedback[-1].speed == 0.25
-        info = probe.node.get_publishers_info_by_topic('/iface_test/follow_path/_action/feedback')
-        assert [i.node_name for i in info] == ['iface_test_follow_path_server']
+        def info():
+            return probe.node.get_publishers_info_by_topic('/iface_test/follow_path/_action/feedback')
+        probe.spin_until(lambda: [i.node_name for i in info()] == ['iface_test_follow_path_server'],
+                         20.0, "the server's node name in the graph")
+        info = info()
         assert str(info[0].topic_type_hash) == \
             jazzy.hash_rihs01('nav2_msgs/action/FollowPath_FeedbackMessage')
     finally:

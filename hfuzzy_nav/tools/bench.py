@@ -53,8 +53,9 @@ class Progress:
         sys.stderr.flush()
 
 
-def control_matrix(controllers=CONTROLLERS, scenarios=None, progress=True):
-    """[{controller, scenario, case, metrics}] for every combination."""
+def control_matrix(controllers=CONTROLLERS, scenarios=None, progress=True, start_offset=None):
+    """[{controller, scenario, case, metrics}] for every combination. start_offset
+    (dx_m, dy_m, dtheta_rad) moves every scenario's start (rounding sensitivity)."""
     from sim_plant.robot import load_robot, load_robot_dict
     from hfuzzy_nav.core.config import deep_merge
     base, _ = load_robot_dict()
@@ -66,6 +67,8 @@ def control_matrix(controllers=CONTROLLERS, scenarios=None, progress=True):
     rows = []
     for name in scenarios:
         sc = load_scenario(name)
+        if start_offset:
+            sc = offset_start(sc, start_offset)
         for case, overrides in cases.items():
             plant = load_robot(overrides=deep_merge(sc.plant_overrides, overrides))
             for c in controllers:
@@ -74,6 +77,13 @@ def control_matrix(controllers=CONTROLLERS, scenarios=None, progress=True):
                 if bar:
                     bar.step(f'{name} / {case} / {c}')
     return rows, list(cases)
+
+
+def offset_start(scenario, offset):
+    """The scenario with its start pose moved by offset (dx_m, dy_m, dtheta_rad)."""
+    import dataclasses
+    return dataclasses.replace(scenario, initial_pose=tuple(
+        a + b for a, b in zip(scenario.initial_pose, offset)))
 
 
 def case_means(rows, cases, controllers=CONTROLLERS):
