@@ -93,7 +93,7 @@ def _scipy_openblas():
 
 
 @contextlib.contextmanager
-def one_blas_thread():
+def _one_blas_thread():
     """scipy's OpenBLAS on one thread. The result then does not hang on the thread
     count: with 2 threads on an AVX2 machine the 14x14 products of expm split and
     round differently (4e-19 here) from 1 thread. And it is faster: with both cores
@@ -120,7 +120,7 @@ def discretise(a, bm, step_s):
     big[:n, :n] = a * step_s
     big[:n, n:n + m] = bm * step_s
     big[n:n + m, n + m:] = np.eye(m).reshape((m, m) + (1,) * len(lanes))
-    with one_blas_thread():
+    with _one_blas_thread():
         e = expm(np.moveaxis(big, (0, 1), (-2, -1)) if lanes else big)
     return e[..., :n, :n], e[..., :n, n:n + m], e[..., :n, n + m:]
 
