@@ -23,7 +23,6 @@ def test_wheel_speeds_are_over_the_simulated_period_not_the_stamps(sim):
     for _ in range(150):                    # 1.5 s simulated at 6 V, called without waiting
         node.on_volts(Float64MultiArray(data=[6.0, 4.0]))
         node.on_tick()
-    st = node.plant.state
     true_left, true_right = node.plant.wheel_speeds_radps()
     assert true_left > 1.0 and true_right > 0.5                  # the wheels turn
     left, right = sent[-1].velocity
