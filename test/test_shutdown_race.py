@@ -5,7 +5,7 @@ import sys
 
 from ros_harness import ROOT
 
-RUNS = 4
+RUNS = 2   # a smoke check: the race itself is forced deterministically below
 RACE = """
 import os, signal, sys, time
 import rclpy
