@@ -187,10 +187,11 @@ def test_excite_sim_records_a_bag(probe, tmp_path):
     assert code == 0, err
     counts = BagReader(bag).counts()
     print(counts)
-    # 3 s at 100 Hz; timers on a loaded 2-core CI box slip, so the bounds are
-    # loose: the point is that all three streams were recorded, not their rate.
+    # 3 s at 100 Hz, plus the wait for the excitation node and the 0 V at the end
+    # (620 joint_states on a loaded 2-core box, measured); timers slip, so the
+    # bounds are loose: the point is that all three streams were recorded.
     for topic in ('wheel_voltages_applied', 'joint_states', 'wheel_voltages'):
-        assert 180 <= counts[f'/{topic}'] <= 600, counts
+        assert 180 <= counts[f'/{topic}'] <= 1500, counts
     assert 'joint_states' in out
 
 

@@ -34,8 +34,10 @@ def graph(probe, procs):
     volts = []     # (arrival time, [left_V, right_V])
     probe.node.create_subscription(Float64MultiArray, 'wheel_voltages',
                                    lambda m: volts.append((time.monotonic(), list(m.data))), 10)
-    probe.spin_until(lambda: client.server_is_ready() and truth and volts, 60.0,
-                     'the graph and the follow_path server')
+    odom = probe.subscribe(Odometry, 'odom')   # an untimed goal needs the robot's pose:
+    # without odometry fuzzy_steering refuses it ("no odometry yet"), seen on a loaded box
+    probe.spin_until(lambda: client.server_is_ready() and truth and volts and len(odom) >= 5, 60.0,
+                     'the graph, its odometry and the follow_path server')
     yield client, truth, volts
     client.destroy()
 
