@@ -96,7 +96,7 @@ def test_replayed_joint_states_reproduce_the_recorded_odometry(recorded, probe, 
     # On a loaded box the first replayed readings can be lost while play's publisher
     # matches (2.25 s of the run, measured on a 2-core box); the robot is still at rest then.
     # From the first match on, every reading must come through.
-    first_rec, first_rep = matched[0]
+    first_rec = matched[0][0]
     after = [o for o in recorded_odom if stamp_s(o) >= stamp_s(first_rec)]
     print(f'\nmatched {len(matched)} of {len(recorded_odom)}; first at '
           f'{stamp_s(first_rec) - stamp_s(recorded_odom[0]):.2f} s into the recording')
@@ -119,7 +119,7 @@ def test_recorded_voltages_drive_the_plant_model_along_the_recorded_path(recorde
     deviation = float(out.stdout.split('max ')[1].split(' m')[0])
     print(f'\nmodel against ground truth: max {deviation:.4f} m')
     # Same model: only the voltages' timing differs. The bag logs each wheel_voltages
-    # when the recorder's callback ran (as rosbag2 does), and a recorder behind by up
+    # when the recorder's callback ran, and a recorder behind by up
     # to 0.33 s (measured: its joint_states log times against their stamps) files
     # replies ticks late; held open loop over the 3 m S-curve, that drifts. Measured
     # on a 2-core box, 7 runs: 3 under 0.02 m, then 0.022, 0.034, 0.070 and 0.113 m.
