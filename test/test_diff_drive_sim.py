@@ -1,35 +1,112 @@
-"""diff_drive_sim's joint_states on wall time (no /clock): the wheel speeds it
-publishes are the plant's, whatever the timer's jitter. The node is built in
-this process and its tick called by hand, back to back, which is the worst
-jitter a loaded machine can give (two ticks microseconds apart)."""
+"""diff_drive_sim on wall time (no /clock): the plant keeps the wall clock's
+pace whatever the timer's jitter, and joint_states' stamps and speeds agree
+with the physics. The node is built in this process with a steady clock the
+test moves by hand, and its tick called directly: early, late and stalled
+ticks, as a loaded machine gives them."""
 import pytest
 from std_msgs.msg import Float64MultiArray
 
+PERIOD_S = 0.01      # the default publish_period_s
+
+
+class SteadyClock:
+    """Stands in for the `time` module diff_drive_sim reads its steady clock from."""
+
+    def __init__(self):
+        self.now_s = 1000.0
+
+    def monotonic(self):
+        return self.now_s
+
 
 @pytest.fixture
-def sim(ros):
-    from hfuzzy_nav.ros.diff_drive_sim import DiffDriveSimNode
+def sim(ros, monkeypatch):
+    from hfuzzy_nav.ros import diff_drive_sim
     from rclpy.parameter import Parameter
-    node = DiffDriveSimNode(parameter_overrides=[Parameter('publish_clock', value=False)])
-    sent = []
-    node.js_pub.publish = sent.append       # what would go out, without DDS
-    yield node, sent
-    node.destroy_node()
+    steady = SteadyClock()
+    monkeypatch.setattr(diff_drive_sim, 'time', steady)
+
+    def build(publish_clock=False):
+        node = diff_drive_sim.DiffDriveSimNode(
+            parameter_overrides=[Parameter('publish_clock', value=publish_clock)])
+        sent = {'js': [], 'applied': []}
+        node.js_pub.publish = sent['js'].append          # what would go out, without DDS
+        node.applied_pub.publish = sent['applied'].append
+        if node.clock_pub is not None:
+            node.clock_pub.publish = lambda msg: None
+        built.append(node)
+        return node, sent
+    built = []
+    yield build, steady
+    for node in built:
+        node.destroy_node()
 
 
-def test_wheel_speeds_are_over_the_simulated_period_not_the_stamps(sim):
-    node, sent = sim
-    assert node.clock_pub is None           # the default: wall stamps
-    for _ in range(150):                    # 1.5 s simulated at 6 V, called without waiting
-        node.on_volts(Float64MultiArray(data=[6.0, 4.0]))
-        node.on_tick()
+def stamp_ns(msg):
+    return msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec
+
+
+def tick_after(node, steady, gap_s, volts=(6.0, 4.0)):
+    steady.now_s += gap_s
+    node.on_volts(Float64MultiArray(data=list(volts)))
+    node.on_tick()
+
+
+def test_the_plant_keeps_the_wall_clocks_pace_and_stamps_say_its_time(sim):
+    build, steady = sim
+    node, sent = build()
+    assert node.wall_paced and node.clock_pub is None       # the default: wall time
+    gaps_ms = [10, 10, 1, 19, 35, 3, 10, 10, 0.2, 24.8] * 15  # early, late, back to back
+    elapsed, stamps_periods = 0.0, []
+    for gap in gaps_ms:
+        before = node.periods
+        tick_after(node, steady, gap * 1e-3)
+        elapsed += gap * 1e-3
+        periods = int(elapsed / PERIOD_S + 1e-9)
+        assert node.periods == periods                            # the wall's pace, whole periods
+        assert abs(node.plant.state.t_s - periods * PERIOD_S) < 1e-9
+        if periods > before:
+            stamps_periods.append(periods)
+    # One joint_states and one applied voltage per tick that advanced the plant;
+    # an early tick publishes nothing.
+    assert len(sent['js']) == len(sent['applied']) == len(stamps_periods) == node.ticks
+    assert node.ticks < len(gaps_ms)
+    # Every stamp is the start plus the plant's simulated time.
+    stamps = [stamp_ns(m) for m in sent['js']]
+    for stamp, periods in zip(stamps, stamps_periods):
+        assert abs(stamp - stamps[0] - round((periods - stamps_periods[0]) * PERIOD_S * 1e9)) <= 1
+    assert max(b - a for a, b in zip(stamps_periods, stamps_periods[1:])) >= 3
+    # Speeds over the simulated period the stamps span: the plant's, not a
+    # period's encoder change over a microsecond gap.
     true_left, true_right = node.plant.wheel_speeds_radps()
-    assert true_left > 1.0 and true_right > 0.5                  # the wheels turn
-    left, right = sent[-1].velocity
-    # One period's encoder change over the period: within a period's change of
-    # speed and the encoder's quantisation, far from the ~1e2-fold error a
-    # stamp gap of microseconds gives.
+    assert true_left > 1.0 and true_right > 0.5
+    left, right = sent['js'][-1].velocity
     assert abs(left - true_left) < 0.05 * true_left, (left, true_left)
     assert abs(right - true_right) < 0.05 * true_right, (right, true_right)
-    stamps = [m.header.stamp.sec + 1e-9 * m.header.stamp.nanosec for m in sent[-10:]]
-    assert stamps[-1] - stamps[0] < 0.09                          # the ticks were not 10 ms apart
+    assert node.stalls == 0
+
+
+def test_a_stall_is_skipped_not_replayed_and_stamps_follow_the_wall(sim):
+    build, steady = sim
+    node, sent = build()
+    tick_after(node, steady, PERIOD_S)
+    assert node.periods == 1
+    before = stamp_ns(sent['js'][-1])
+    tick_after(node, steady, 3.0)                 # the process was stopped for 3 s
+    assert node.stalls == 1
+    assert node.periods == 1 + round(1.0 / PERIOD_S)          # MAX_CATCH_UP_S of it simulated
+    assert abs(stamp_ns(sent['js'][-1]) - before - 3 * 10 ** 9) <= 1    # the stamp is the wall's
+    tick_after(node, steady, PERIOD_S)
+    assert node.periods == 2 + round(1.0 / PERIOD_S)          # then one period per period again
+    assert abs(stamp_ns(sent['js'][-1]) - before - round((3.0 + PERIOD_S) * 1e9)) <= 1
+
+
+def test_on_sim_time_each_tick_is_one_period_whatever_the_wall(sim):
+    build, steady = sim
+    node, sent = build(publish_clock=True)
+    assert not node.wall_paced
+    for gap_s in (0.0, 0.035, 0.001, 2.0):
+        tick_after(node, steady, gap_s)
+    assert node.periods == node.ticks == 4 and node.stalls == 0
+    last = sent['js'][-1].header.stamp
+    assert (last.sec, last.nanosec) == (0, 40_000_000)

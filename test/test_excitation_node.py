@@ -193,6 +193,11 @@ def test_excite_sim_records_a_bag(probe, tmp_path):
     for topic in ('wheel_voltages_applied', 'joint_states', 'wheel_voltages'):
         assert 180 <= counts[f'/{topic}'] <= 1500, counts
     assert 'joint_states' in out
+    # As rosbag2 records on wall time: the log time is the DDS receipt, the
+    # publish time the sender's stamp, on the same host clock: never after it.
+    messages = list(BagReader(bag).messages())
+    assert all(0 < m.publish_time_ns <= m.log_time_ns for m in messages)
+    assert sum(m.publish_time_ns != m.log_time_ns for m in messages) > 0.9 * len(messages)
 
 
 def test_a_tripped_run_ends_by_itself_with_status_3(probe, procs):

@@ -9,6 +9,7 @@ from std_msgs.msg import Float64MultiArray
 from hfuzzy_nav import cli
 from sim_plant.identification import DEFAULT_KEYS, get_value
 from hfuzzy_nav.tools.bag import BagWriter
+from hfuzzy_nav.tools.identify import record_from_bag
 from sim_plant.robot import default_robot_file, load_robot
 from test_identification import excitation, hidden_truth, plant_record
 
@@ -17,24 +18,33 @@ F64 = 'std_msgs/msg/Float64MultiArray'
 T0_NS = 1_700_000_000_000_000_000
 
 
-def write_bag(path, t, volts, angles, efforts=None, voltage_topic='/wheel_voltages_applied'):
+def write_bag(path, t, volts, angles, efforts=None, voltage_topic='/wheel_voltages_applied',
+              log_time=None, keep_publish_time=True):
     """volts[k] applied over [t_k, t_k+1), published (as applied) just before the
-    joint_states of t_k+1, as diff_drive_sim does."""
+    joint_states of t_k+1, as diff_drive_sim does. `log_time(publish_ns, topic)`
+    gives a recorder's log time, kept with the publish time unless
+    keep_publish_time is false (as a recorder that keeps none writes: the publish
+    time is the log time then); without it the log time is the publish time."""
     w = BagWriter(path)
     js_topic = w.add_topic('/joint_states', JS)
     v_topic = w.add_topic(voltage_topic, F64) if voltage_topic else None
+    out = []
     for k in range(len(t)):
         stamp = T0_NS + int(round(t[k] * 1e9))
         if k and v_topic is not None:
-            w.write(v_topic, stamp - 1000, serialize_message(
-                Float64MultiArray(data=[float(volts[k - 1][0]), float(volts[k - 1][1])])))
+            out.append((v_topic, stamp - 1000, serialize_message(
+                Float64MultiArray(data=[float(volts[k - 1][0]), float(volts[k - 1][1])]))))
         js = JointState()
         js.header.stamp.sec, js.header.stamp.nanosec = divmod(stamp, 10 ** 9)
         js.name = ['left_wheel_joint', 'right_wheel_joint']
         js.position = [float(angles[k][0]), float(angles[k][1])]
         if efforts is not None:
             js.effort = [float(efforts[k][0]), float(efforts[k][1])]
-        w.write(js_topic, stamp, serialize_message(js))
+        out.append((js_topic, stamp, serialize_message(js)))
+    rows = [(log_time(pub, topic.name) if log_time else pub, pub, topic, data)
+            for topic, pub, data in out]
+    for log, pub, topic, data in sorted(rows, key=lambda r: r[0]):   # the recorder's order
+        w.write(topic, log, data, pub if log_time and keep_publish_time else None)
     w.close()
 
 
@@ -89,3 +99,35 @@ def test_refusals_are_one_line_exit_2(tmp_path, capsys):
     bad[200, 0] = np.nan
     write_bag(tmp_path / 'nan', t, volts, bad, efforts)
     _one_line_exit_2(capsys, tmp_path / 'nan', 'NaN samples')
+
+
+def burst_recorder(publish_ns, topic):
+    """A recorder that falls behind: it takes its messages in bursts every 0.3 s,
+    all joint_states of a burst before its voltages (one callback per topic),
+    logging each when its callback runs (as `record` did, and rosbag2 on sim
+    time does): 1 us apart."""
+    burst_ns = 300_000_000
+    burst = -(-(publish_ns - T0_NS) // burst_ns)
+    within = (publish_ns - T0_NS) % burst_ns // 1000
+    return T0_NS + burst * burst_ns + (0 if topic.endswith('joint_states') else 150_000) + within
+
+
+def test_a_lagging_recorder_cannot_move_a_voltage_to_another_interval(tmp_path):
+    truth = hidden_truth(load_robot())
+    t, volts = excitation(6.0)
+    angles, efforts = plant_record(truth, t, volts)
+    write_bag(tmp_path / 'lagged', t, volts, angles, efforts, log_time=burst_recorder)
+    rec, _ = record_from_bag(tmp_path / 'lagged')
+    # With publish times the voltages are those applied, interval by interval.
+    assert rec.volts.shape == (len(t) - 1, 2)
+    assert np.array_equal(rec.volts, np.asarray(volts)[:-1])
+    assert np.allclose(rec.t_s, t - t[0], atol=1e-9)
+    # The same log times without publish times: the log-time rule misplaces
+    # voltages (what the fix is for: this must differ, or the test shows nothing).
+    write_bag(tmp_path / 'log_times_only', t, volts, angles, efforts, log_time=burst_recorder,
+              keep_publish_time=False)
+    rec_old, _ = record_from_bag(tmp_path / 'log_times_only')
+    first = int(np.flatnonzero(np.all(np.asarray(angles) == rec_old.angles_rad[0], axis=1))[0])
+    truth = np.asarray(volts)[first:first + len(rec_old.volts)]
+    wrong = np.any(rec_old.volts != truth, axis=1).mean()
+    assert wrong > 0.2, wrong

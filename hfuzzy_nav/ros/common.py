@@ -1,6 +1,7 @@
 """What every hfuzzy_nav node process shares: a base class (its parameters,
 callbacks that cannot kill the spin, counted drops, /diagnostics at 1 Hz),
 bounds on what arrives, and a main() that starts, spins and stops cleanly."""
+import functools
 import math
 import os
 import signal
@@ -25,7 +26,10 @@ PARENT_CHECK_PERIOD_S = 0.5
 
 def guarded(node, callback, what):
     """`callback` that logs (throttled) and counts an exception instead of
-    raising it into the executor, which would end the spin and the node."""
+    raising it into the executor, which would end the spin and the node. It
+    keeps the callback's signature: rclpy passes the MessageInfo only to
+    callbacks that take two arguments."""
+    @functools.wraps(callback)
     def call(*args):
         try:
             return callback(*args)

@@ -7,6 +7,12 @@ chosen real-time factor.
 Each tick first advances the plant over the last period with the newest
 voltages (the reply to the previous tick's encoders), then publishes: with
 a reply inside the tick, the loop has the in-process simulator's timing.
+On wall time (no /clock) the plant keeps the wall clock's pace, as a real
+base's physics does: a tick advances it by the whole periods the wall clock
+has passed since the plant's start (none when the timer fires early, two
+or more after a late one, the voltage held), and joint_states is stamped
+with the start plus the simulated time, so stamps and physics agree on a
+loaded machine too. A stall over MAX_CATCH_UP_S is skipped, not replayed.
 Voltages older than command_timeout_s (simulated time) are replaced by 0 V,
 as a motor driver's watchdog would: a dead controller cannot leave the
 motors running. /diagnostics reports the achieved real-time factor and the
@@ -18,6 +24,7 @@ import time
 from diagnostic_msgs.msg import DiagnosticStatus
 from nav_msgs.msg import Odometry
 from rclpy.clock import Clock, ClockType
+from rclpy.time import Time
 from rosgraph_msgs.msg import Clock as ClockMsg
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -32,6 +39,9 @@ from hfuzzy_nav.ros.qos import CLOCK_QOS, CONTROL_QOS
 from sim_plant.dynamics import DiffDrivePlant, PlantState, wheel_torques_Nm
 from sim_plant.encoders import Encoders
 from sim_plant.robot import robot_from_flat
+
+
+MAX_CATCH_UP_S = 1.0   # on wall time: a longer gap between ticks is a stall, skipped
 
 
 class DiffDriveSimNode(HfuzzyNode):
@@ -60,12 +70,21 @@ class DiffDriveSimNode(HfuzzyNode):
         self.stale = False
         self.command_timeouts = 0
         self.sim_time_s = 0.0
+        # Wall pacing (no /clock of ours, none from elsewhere): the plant's start
+        # on the steady clock and on the node's clock, and the stalls skipped.
+        self.wall_paced = (not self.p['publish_clock']
+                           and not self.get_parameter('use_sim_time').value)
+        self.start_steady_s = time.monotonic()
+        self.start_stamp_ns = self.get_clock().now().nanoseconds
+        self.skipped_s = 0.0
+        self.stalls = 0
         self._window = (time.monotonic(), 0.0, 0)   # wall, sim time, latencies seen: last report
         self.published_wall = None       # when the latest joint_states left, steady clock
         self.replied = True
         self.latencies_s = []
         self.late_replies = 0
-        self.ticks = 0
+        self.ticks = 0                   # joint_states published after the first
+        self.periods = 0                 # plant periods advanced (more than ticks after late ones)
         self.first_tick_wall = None
         self.js_pub = self.create_publisher(JointState, 'joint_states', CONTROL_QOS)
         self.applied_pub = self.create_publisher(Float64MultiArray, 'wheel_voltages_applied',
@@ -88,7 +107,27 @@ class DiffDriveSimNode(HfuzzyNode):
             self.latencies_s.append(time.monotonic() - self.published_wall)
             self.replied = True
 
+    def periods_due(self):
+        """Plant periods this tick advances: one on sim time (the graph follows
+        our /clock); on wall time those the steady clock has passed."""
+        if not self.wall_paced:
+            return 1
+        period = self.p['publish_period_s']
+        elapsed = time.monotonic() - self.start_steady_s - self.skipped_s
+        due = int(elapsed / period + 1e-9) - self.periods
+        cap = max(1, round(MAX_CATCH_UP_S / period))
+        if due > cap:
+            self.skipped_s += (due - cap) * period
+            self.stalls += 1
+            self.get_logger().warning(f'no tick for {due * period:.2f} s: the plant skips '
+                                      f'{(due - cap) * period:.2f} s of it', throttle_duration_sec=5.0)
+            due = cap
+        return max(0, due)
+
     def on_tick(self):
+        periods = self.periods_due()
+        if periods == 0:                 # the timer fired before the wall clock passed a period
+            return
         if not self.replied:
             self.late_replies += 1
         stale = self.sim_time_s - self.volts_sim_s > self.p['command_timeout_s']
@@ -97,17 +136,21 @@ class DiffDriveSimNode(HfuzzyNode):
             self.get_logger().warning('wheel_voltages stale: motors at 0 V')
         self.stale = stale
         volts = (0.0, 0.0) if stale else self.volts   # what a motor driver's watchdog does
-        for _ in range(self.substeps):
+        for _ in range(self.substeps * periods):
             self.plant.step(*volts)
         self.applied_pub.publish(Float64MultiArray(data=[float(volts[0]), float(volts[1])]))
-        self.sim_time_s = (self.ticks + 1) * self.p['publish_period_s']
+        self.periods += periods
         self.ticks += 1
+        self.sim_time_s = self.periods * self.p['publish_period_s']
         self.publish_state()
 
     def stamp(self):
-        if self.clock_pub is None:
-            return self.get_clock().now().to_msg()
-        return s_to_stamp(self.sim_time_s)
+        if self.clock_pub is not None:
+            return s_to_stamp(self.sim_time_s)
+        if self.wall_paced:              # the plant's own time, on the wall clock's scale
+            return Time(nanoseconds=self.start_stamp_ns
+                        + round((self.sim_time_s + self.skipped_s) * 1e9)).to_msg()
+        return self.get_clock().now().to_msg()
 
     def publish_state(self):
         stamp = self.stamp()
@@ -147,7 +190,8 @@ class DiffDriveSimNode(HfuzzyNode):
         p99_ms = recent[min(len(recent) - 1, int(0.99 * len(recent)))] * 1e3 if recent else None
         values = {'real_time_factor': f'{rtf:.3f}', 'requested_real_time_factor':
                   self.p['real_time_factor'], 'latency_p99_ms': 'n/a' if p99_ms is None else
-                  f'{p99_ms:.2f}', 'command_timeouts': self.command_timeouts}
+                  f'{p99_ms:.2f}', 'command_timeouts': self.command_timeouts,
+                  'stalls_skipped': self.stalls}
         problems = []
         if self.stale:
             problems.append('wheel_voltages stale: motors at 0 V')
@@ -167,9 +211,11 @@ class DiffDriveSimNode(HfuzzyNode):
             return lat[min(len(lat) - 1, int(q * len(lat)))] * 1e3 if lat else None
 
         wall = (time.monotonic() - self.first_tick_wall) if self.first_tick_wall else 0.0
-        return {'ticks': self.ticks, 'sim_time_s': self.sim_time_s, 'wall_time_s': wall,
+        return {'ticks': self.ticks, 'periods': self.periods, 'sim_time_s': self.sim_time_s,
+                'wall_time_s': wall,
                 'tick_rate_hz': self.ticks / wall if wall else None,
                 'replies': len(lat), 'late_replies': self.late_replies,
+                'stalls_skipped': self.stalls, 'skipped_s': self.skipped_s,
                 'latency_p50_ms': pct(0.50), 'latency_p99_ms': pct(0.99),
                 'latency_max_ms': lat[-1] * 1e3 if lat else None}
 

@@ -29,9 +29,9 @@ def _sides(names):
 
 
 class _Joints:
-    def __init__(self, name, position, velocity, effort, stamp_s=0.0):
+    def __init__(self, name, position, velocity, effort, stamp_ns=0):
         self.name, self.position, self.velocity, self.effort = name, position, velocity, effort
-        self.stamp_s = stamp_s
+        self.stamp_ns = stamp_ns      # integer ns: a float of epoch seconds keeps only 0.2 us
 
 
 def _parse_joint_state(data):
@@ -75,14 +75,14 @@ def _parse_joint_state(data):
     sec, nanosec = u32(), u32()
     string()                                   # header.frame_id
     names = [string() for _ in range(u32())]
-    return _Joints(names, doubles(), doubles(), doubles(), sec + nanosec * 1e-9)
+    return _Joints(names, doubles(), doubles(), doubles(), sec * 10 ** 9 + nanosec)
 
 
 def _joint_state(message):
     try:
         msg = decode(message)
         return _Joints(msg.name, msg.position, msg.velocity, msg.effort,
-                       msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9)
+                       msg.header.stamp.sec * 10 ** 9 + msg.header.stamp.nanosec)
     except BagError:
         try:
             return _parse_joint_state(message.data)
@@ -91,12 +91,40 @@ def _joint_state(message):
                            f'{message.msgtype}') from None
 
 
+def _publish_times_recorded(reader, topics):
+    """True when every message of `topics` carries a publish time and they are
+    not just copies of the log times (bags written before publish times were
+    kept, or by writers that leave it 0 or equal to the log time)."""
+    differs = False
+    for m in reader.messages(list(topics)):
+        if m.publish_time_ns <= 0:
+            return False
+        differs = differs or m.publish_time_ns != m.log_time_ns
+    return differs
+
+
+def applied_per_interval(js_publish, v_publish, volts):
+    """Per interval (js_publish[i], js_publish[i+1]] the applied voltage: the one
+    published within it (the mean when several were), else the first published
+    after it, which covers it (the last one when none follows)."""
+    lo = np.searchsorted(v_publish, js_publish[:-1], side='right')
+    hi = np.searchsorted(v_publish, js_publish[1:], side='right')
+    out = volts[np.minimum(hi, len(volts) - 1)].copy()
+    for i in np.flatnonzero(hi > lo):
+        out[i] = volts[lo[i]] if hi[i] - lo[i] == 1 else volts[lo[i]:hi[i]].mean(axis=0)
+    return out
+
+
 def record_from_bag(bag, strict=False):
-    """(Record, voltage topic) from a bag: one sample per joint_states message
-    (its log time), the voltage over each interval: for wheel_voltages_applied
-    (published after the period it was applied over) the first one logged after
-    the interval's middle; for wheel_voltages (commands) the last one before
-    the interval starts (0 V before the first)."""
+    """(Record, voltage topic) from a bag: one sample per joint_states message,
+    the voltage over each interval. wheel_voltages_applied is published by the
+    base after the period it was applied over, so when the bag holds publish
+    times (the publisher's own stamps, as rosbag2 and `record` write them) an
+    interval takes those published within it (their mean; the first after it
+    when none): the recorder's lag cannot move a voltage to another interval.
+    Without publish times: the first applied logged after the interval's
+    middle. wheel_voltages (commands): the last one logged before the interval
+    starts (0 V before the first)."""
     reader = BagReader(bag, strict=strict, warn=warn_stderr)
     volt_topic = _find(reader, 'wheel_voltages_applied') or _find(reader, 'wheel_voltages')
     if volt_topic is None:
@@ -106,15 +134,16 @@ def record_from_bag(bag, strict=False):
     if js_topic is None:
         raise BagError(f'{bag}: no joint_states recorded')
     applied = volt_topic.endswith('wheel_voltages_applied')
-    vt, vv = [], []
+    vt, vp, vv = [], [], []
     for m in reader.messages([volt_topic]):
         msg = decode(m)
         if len(msg.data) == 2:
-            vt.append(m.log_time_ns * 1e-9)
+            vt.append(m.log_time_ns)
+            vp.append(m.publish_time_ns)
             vv.append((float(msg.data[0]), float(msg.data[1])))
     if len(vt) < 2:
         raise BagError(f'{bag}: {volt_topic} holds fewer than two 2-value messages')
-    t, stamps, pos, vel, eff = [], [], [], [], []
+    t, jp, stamps, pos, vel, eff = [], [], [], [], [], []
     sides = None
     for m in reader.messages([js_topic]):
         msg = _joint_state(m)
@@ -122,21 +151,40 @@ def record_from_bag(bag, strict=False):
             sides = _sides(msg.name)
         i, j = sides
         n = max(i, j) + 1
-        t.append(m.log_time_ns * 1e-9)
-        stamps.append(msg.stamp_s)
+        t.append(m.log_time_ns)
+        jp.append(m.publish_time_ns)
+        stamps.append(msg.stamp_ns)
         pos.append((msg.position[i], msg.position[j]) if len(msg.position) >= n else None)
         vel.append((msg.velocity[i], msg.velocity[j]) if len(msg.velocity) >= n else None)
         eff.append((msg.effort[i], msg.effort[j]) if len(msg.effort) >= n else None)
     if len(t) < 2:
         raise BagError(f'{bag}: {js_topic} holds fewer than two messages')
-    vt, vv, t = np.array(vt), np.array(vv), np.array(t)
-    # Only the span the voltages cover.
-    period = float(np.median(np.diff(t))) if len(t) > 1 else 0.0
-    if applied:
-        keep = (t >= vt[0] - 1.01 * period) & (t <= vt[-1] + 0.5 * period)
+    # Times in integer ns until the end (epoch seconds as floats keep 0.2 us).
+    vt, vv, t = np.array(vt, np.int64), np.array(vv), np.array(t, np.int64)
+    period = float(np.median(np.diff(t)))
+    by_publish = applied and _publish_times_recorded(reader, (volt_topic, js_topic))
+    if by_publish:
+        # The publisher's order is exact: sort each stream by it (the log order
+        # of one stream can differ when the recorder takes receipt times).
+        vp = np.array(vp, np.int64)
+        order = np.argsort(vp, kind='stable')
+        vp, vv = vp[order], vv[order]
+        jp = np.array(jp, np.int64)
+        order = np.argsort(jp, kind='stable')
+        jp = jp[order]
+        t = t[order]
+        stamps, pos, vel, eff = ([rows[k] for k in order] for rows in (stamps, pos, vel, eff))
+        # From the last joint_states before the first voltage to the first after the last.
+        first = max(int(np.searchsorted(jp, vp[0])) - 1, 0)
+        last = min(int(np.searchsorted(jp, vp[-1], side='right')), len(jp) - 1)
+        idx = np.arange(first, last + 1)
     else:
-        keep = t >= vt[0] - 1e-9
-    idx = np.flatnonzero(keep)
+        # Only the span the voltages cover.
+        if applied:
+            keep = (t >= vt[0] - 1.01 * period) & (t <= vt[-1] + 0.5 * period)
+        else:
+            keep = t >= vt[0] - 1
+        idx = np.flatnonzero(keep)
     if idx.size < 2:
         raise BagError(f'{bag}: {js_topic} and {volt_topic} do not overlap in time')
     t = t[idx]
@@ -147,19 +195,24 @@ def record_from_bag(bag, strict=False):
             return None
         return np.array(rows, float)
 
-    if applied:
-        k = np.searchsorted(vt, 0.5 * (t[:-1] + t[1:]))
+    if by_publish:
+        volts = applied_per_interval(jp[idx], vp, vv)
+    elif applied:
+        k = np.searchsorted(vt, t[:-1] + (t[1:] - t[:-1]) // 2)
         volts = vv[np.minimum(k, len(vt) - 1)]
     else:
-        k = np.searchsorted(vt, t[:-1] + 1e-9, side='right') - 1
+        k = np.searchsorted(vt, t[:-1] + 1, side='right') - 1
         volts = np.where(k[:, None] >= 0, vv[np.maximum(k, 0)], 0.0)
     # The samples' times: the encoder stamps when they are usable (the reading's
-    # own time, free of the recorder's receipt jitter), else the log times.
-    st = np.array(stamps)[idx]
+    # own time, free of the recorder's receipt jitter), else the publish times
+    # when recorded, else the log times.
+    st = np.array(stamps, np.int64)[idx]
     steps = np.diff(st)
-    if st[0] > 0.0 and np.all(steps > 0.0) and np.all(steps < 10.0 * max(period, 1e-3)):
+    if st[0] > 0 and np.all(steps > 0) and np.all(steps < 10.0 * max(period, 1e6)):
         t = st
-    rec = Record(t - t[0], volts, column(pos), column(vel), column(eff))
+    elif by_publish:
+        t = jp[idx]
+    rec = Record((t - t[0]) * 1e-9, volts, column(pos), column(vel), column(eff))
     if rec.angles_rad is None and rec.speeds_radps is None:
         raise BagError(f'{bag}: {js_topic} has neither positions nor velocities for both wheels')
     return rec, volt_topic

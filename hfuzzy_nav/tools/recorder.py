@@ -52,11 +52,18 @@ class RecorderNode(HfuzzyNode):
             self.get_logger().info(f'recording {topic} ({msgtype})')
 
     def _writer_for(self, info):
+        """As rosbag2 records: the log time is the DDS receipt time (the clock's
+        time at the callback on sim time), the publish time the publisher's
+        source stamp, so a recorder that falls behind still keeps when each
+        message was sent and received."""
         clock = self.get_clock()
         write = self.writer.write
+        sim_time = self.get_parameter('use_sim_time').value
 
-        def on_message(data):
-            write(info, clock.now().nanoseconds, data)
+        def on_message(data, message_info):
+            received = message_info.get('received_timestamp', 0)
+            log_ns = clock.now().nanoseconds if sim_time or received <= 0 else received
+            write(info, log_ns, data, message_info.get('source_timestamp', 0) or None)
         return on_message
 
     def finalise(self):
