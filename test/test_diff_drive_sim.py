@@ -47,9 +47,10 @@ def stamp_ns(msg):
 
 
 def tick_after(node, steady, gap_s, volts=(6.0, 4.0)):
+    """The steady clock moved by gap_s, a tick, and the controller's reply at once."""
     steady.now_s += gap_s
-    node.on_volts(Float64MultiArray(data=list(volts)))
     node.on_tick()
+    node.on_volts(Float64MultiArray(data=list(volts)))
 
 
 def test_the_plant_keeps_the_wall_clocks_pace_and_stamps_say_its_time(sim):
@@ -89,8 +90,8 @@ def test_the_plant_keeps_the_wall_clocks_pace_and_stamps_say_its_time(sim):
 def test_a_stall_is_skipped_not_replayed_and_stamps_follow_the_wall(sim):
     build, steady = sim
     node, sent = build()
-    tick_after(node, steady, PERIOD_S)
-    assert node.periods == 1
+    tick_after(node, steady, 5.0)                 # a slow first spin: start-up, not a stall
+    assert node.periods == 1 and node.stalls == 0
     before = stamp_ns(sent['js'][-1])
     tick_after(node, steady, 3.0)                 # the process was stopped for 3 s
     assert node.stalls == 1
@@ -110,3 +111,19 @@ def test_on_sim_time_each_tick_is_one_period_whatever_the_wall(sim):
     assert node.periods == node.ticks == 4 and node.stalls == 0
     last = sent['js'][-1].header.stamp
     assert (last.sec, last.nanosec) == (0, 40_000_000)
+
+
+def test_late_ticks_on_wall_time_are_reported_as_falling_behind(sim):
+    from diagnostic_msgs.msg import DiagnosticStatus
+    build, steady = sim
+    node, _ = build()
+    for _ in range(100):                          # on time: 1 s at 100 Hz
+        tick_after(node, steady, PERIOD_S)
+    level, message, values = node.diagnostic_values()
+    assert level == DiagnosticStatus.OK, message
+    assert float(values['real_time_factor']) == pytest.approx(1.0, abs=0.02)
+    for _ in range(33):                           # each tick 3 periods late: the plant keeps pace
+        tick_after(node, steady, 3 * PERIOD_S)
+    level, message, values = node.diagnostic_values()
+    assert float(values['real_time_factor']) == pytest.approx(1.0, abs=0.02)
+    assert level == DiagnosticStatus.WARN and 'falling behind: 33 ticks/s of 100' in message

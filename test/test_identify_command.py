@@ -9,7 +9,7 @@ from std_msgs.msg import Float64MultiArray
 from hfuzzy_nav import cli
 from sim_plant.identification import DEFAULT_KEYS, get_value
 from hfuzzy_nav.tools.bag import BagWriter
-from hfuzzy_nav.tools.identify import record_from_bag
+from hfuzzy_nav.tools.identify import applied_per_interval, record_from_bag
 from sim_plant.robot import default_robot_file, load_robot
 from test_identification import excitation, hidden_truth, plant_record
 
@@ -131,3 +131,12 @@ def test_a_lagging_recorder_cannot_move_a_voltage_to_another_interval(tmp_path):
     truth = np.asarray(volts)[first:first + len(rec_old.volts)]
     wrong = np.any(rec_old.volts != truth, axis=1).mean()
     assert wrong > 0.2, wrong
+
+
+def test_an_interval_takes_the_voltages_published_within_it():
+    js = np.array([0, 10, 20, 30, 40])
+    published = np.array([9, 15, 19, 41])           # two in (10, 20], none in (20, 40]
+    volts = np.array([[1.0, -1.0], [2.0, -2.0], [4.0, -4.0], [8.0, -8.0]])
+    got = applied_per_interval(js, published, volts)
+    # One: itself; two: their mean; none: the first after, which covers the interval.
+    assert got.tolist() == [[1.0, -1.0], [3.0, -3.0], [8.0, -8.0], [8.0, -8.0]]

@@ -71,14 +71,15 @@ class DiffDriveSimNode(HfuzzyNode):
         self.command_timeouts = 0
         self.sim_time_s = 0.0
         # Wall pacing (no /clock of ours, none from elsewhere): the plant's start
-        # on the steady clock and on the node's clock, and the stalls skipped.
+        # on the steady clock and on the node's clock (set again at the first
+        # tick), and the stalls skipped.
         self.wall_paced = (not self.p['publish_clock']
                            and not self.get_parameter('use_sim_time').value)
         self.start_steady_s = time.monotonic()
         self.start_stamp_ns = self.get_clock().now().nanoseconds
         self.skipped_s = 0.0
         self.stalls = 0
-        self._window = (time.monotonic(), 0.0, 0)   # wall, sim time, latencies seen: last report
+        self._window = (time.monotonic(), 0.0, 0, 0)   # wall, sim time, latencies, ticks: last report
         self.published_wall = None       # when the latest joint_states left, steady clock
         self.replied = True
         self.latencies_s = []
@@ -113,7 +114,14 @@ class DiffDriveSimNode(HfuzzyNode):
         if not self.wall_paced:
             return 1
         period = self.p['publish_period_s']
-        elapsed = time.monotonic() - self.start_steady_s - self.skipped_s
+        now = time.monotonic()
+        if self.ticks == 0:
+            # Paced from the first tick, not the constructor: the wait for the
+            # first spin (at rest, 0 V) is start-up, not a stall to catch up.
+            self.start_steady_s = now - period
+            self.start_stamp_ns = self.get_clock().now().nanoseconds - round(period * 1e9)
+            return 1
+        elapsed = now - self.start_steady_s - self.skipped_s
         due = int(elapsed / period + 1e-9) - self.periods
         cap = max(1, round(MAX_CATCH_UP_S / period))
         if due > cap:
@@ -181,23 +189,31 @@ class DiffDriveSimNode(HfuzzyNode):
         self.js_pub.publish(js)
 
     def diagnostic_values(self):
-        """Real-time factor and loop latency over the last report period."""
-        wall0, sim0, n0 = self._window
+        """Real-time factor, tick rate and loop latency over the last report
+        period. On wall time the plant keeps pace by itself (the real-time
+        factor stays 1), so falling behind shows as ticks that carry several
+        periods: a tick rate below the publish rate."""
+        wall0, sim0, n0, ticks0 = self._window
         wall = time.monotonic()
-        self._window = (wall, self.sim_time_s, len(self.latencies_s))
+        self._window = (wall, self.sim_time_s, len(self.latencies_s), self.ticks)
         rtf = (self.sim_time_s - sim0) / (wall - wall0) if wall > wall0 else 0.0
+        tick_hz = (self.ticks - ticks0) / (wall - wall0) if wall > wall0 else 0.0
+        wanted_hz = self.p['real_time_factor'] / self.p['publish_period_s']
         recent = sorted(self.latencies_s[n0:])
         p99_ms = recent[min(len(recent) - 1, int(0.99 * len(recent)))] * 1e3 if recent else None
         values = {'real_time_factor': f'{rtf:.3f}', 'requested_real_time_factor':
                   self.p['real_time_factor'], 'latency_p99_ms': 'n/a' if p99_ms is None else
                   f'{p99_ms:.2f}', 'command_timeouts': self.command_timeouts,
-                  'stalls_skipped': self.stalls}
+                  'stalls_skipped': self.stalls, 'tick_rate_hz': f'{tick_hz:.1f}'}
         problems = []
         if self.stale:
             problems.append('wheel_voltages stale: motors at 0 V')
         if self.ticks and rtf < OVERLOAD_RATIO * self.p['real_time_factor']:
             problems.append(f"falling behind: real-time factor {rtf:.2f} of "
                             f"{self.p['real_time_factor']:g} requested")
+        elif self.ticks and tick_hz < OVERLOAD_RATIO * wanted_hz:
+            problems.append(f'falling behind: {tick_hz:.0f} ticks/s of {wanted_hz:.0f}, '
+                            'the plant catching up over several periods a tick')
         if p99_ms is not None and p99_ms > 0.5e3 * self.p['publish_period_s']:
             problems.append(f'control cycle p99 {p99_ms:.1f} ms: over half the period')
         if problems:
