@@ -3,12 +3,15 @@ from glob import glob
 from setuptools import setup
 
 PACKAGE = 'hfuzzy_nav'
+# Layers, lowest first (test_layers.py): core; bags (the file format); ros (the nodes);
+# what a user runs: sim, studies, sysid, launching, reports; then cli.
+SUBPACKAGES = ('core', 'bags', 'ros', 'sim', 'studies', 'sysid', 'launching', 'reports')
 
 
 setup(
     name=PACKAGE,
     version='0.1.0',
-    packages=[PACKAGE, f'{PACKAGE}.core', f'{PACKAGE}.ros', f'{PACKAGE}.tools', 'sim_plant'],
+    packages=[PACKAGE] + [f'{PACKAGE}.{sub}' for sub in SUBPACKAGES] + ['sim_plant'],
     data_files=[
         ('share/ament_index/resource_index/packages', [f'resource/{PACKAGE}']),
         (f'share/{PACKAGE}', ['package.xml', 'LICENSE']),
@@ -32,7 +35,7 @@ setup(
             'velocity_controller = hfuzzy_nav.ros.velocity_controller:main',
             'path_publisher = hfuzzy_nav.ros.path_publisher:main',
             'diff_drive_sim = hfuzzy_nav.ros.diff_drive_sim:main',
-            'recorder = hfuzzy_nav.tools.recorder:main',
+            'recorder = hfuzzy_nav.ros.recorder:main',
             'excitation = hfuzzy_nav.ros.excitation:main',
         ],
     },

@@ -10,7 +10,7 @@
 #   {mean, sd, low, high}  normal, truncated to [low, high] (sd 0: the mean)
 #   {choices: [...]}       one of the list, each equally likely
 #   a probability          a coin with that chance of heads
-# hfuzzy_nav/tools/monte_carlo.py (MONTE_CARLO_SCHEMA) bounds every value.
+# hfuzzy_nav/studies/monte_carlo.py (MONTE_CARLO_SCHEMA) bounds every value.
 # The draws come from numpy's default_rng(seed), one uniform per quantity per
 # draw, so draw i is the same whatever N is.
 

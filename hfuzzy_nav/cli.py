@@ -9,14 +9,14 @@ STRICT_HELP = 'stop at a damaged chunk instead of skipping it with a warning'
 
 
 def cmd_sim(args):
-    from hfuzzy_nav.tools.simulate import load_run_inputs, report_run, simulate
+    from hfuzzy_nav.sim.simulate import load_run_inputs, report_run, simulate
     inputs = load_run_inputs(args.scenario, args.controller, args.set, args.robot)
     report_run(inputs, simulate(inputs), json_path=args.json, csv_path=args.csv)
     return 0
 
 
 def cmd_plant(args):
-    from hfuzzy_nav.tools.plant_runs import plant_command
+    from hfuzzy_nav.sim.plant_runs import plant_command
     if (args.voltages is None) == (args.bag is None):
         raise HfuzzyError('plant: give either a VOLTAGES.csv or --bag BAG')
     plant_command(args.voltages, args.bag, args.robot, args.set, args.csv, args.json, args.strict)
@@ -24,7 +24,7 @@ def cmd_plant(args):
 
 
 def cmd_launch(args):
-    from hfuzzy_nav.tools.launcher import Launch, report_launch
+    from hfuzzy_nav.launching.launcher import Launch, report_launch
     launch = Launch(args.scenario, controller=args.controller, namespace=args.namespace or '',
                     rate=args.rate, duration_s=args.duration, params_file=args.params,
                     log_dir=args.log_dir, record_dir=args.record, robot_file=args.robot)
@@ -33,34 +33,34 @@ def cmd_launch(args):
 
 
 def cmd_play(args):
-    from hfuzzy_nav.tools.player import play
+    from hfuzzy_nav.ros.player import play
     play(args.bag, rate=args.rate, topics=args.topics, remaps=args.remap, loop=args.loop,
          publish_clock=args.clock, delay_s=args.delay, strict=args.strict)
     return 0
 
 
 def cmd_bag(args):
-    from hfuzzy_nav.tools.bag import print_info, print_repair
+    from hfuzzy_nav.bags.bag import print_info, print_repair
     (print_repair if args.bag_command == 'repair' else print_info)(args.bag)
     return 0
 
 
 def cmd_analyze(args):
-    from hfuzzy_nav.tools.analysis import analyze_command
+    from hfuzzy_nav.reports.analysis import analyze_command
     analyze_command(args.bag, json_path=args.json, plots_dir=args.plots, strict=args.strict)
     return 0
 
 
 def cmd_surface(args):
-    from hfuzzy_nav.tools.surfaces import surface_command
+    from hfuzzy_nav.reports.surfaces import surface_command
     surface_command(args.controller, args.out)
     return 0
 
 
 def cmd_bench(args):
-    from hfuzzy_nav.tools import bench
+    from hfuzzy_nav.studies import bench
     if args.bench_command == 'control' and args.monte_carlo is not None:
-        from hfuzzy_nav.tools.monte_carlo import monte_carlo_command
+        from hfuzzy_nav.studies.monte_carlo import monte_carlo_command
         monte_carlo_command(args.monte_carlo, 1 if args.seed is None else args.seed, args.out)
     elif args.bench_command == 'control':
         if args.seed is not None:
@@ -69,18 +69,18 @@ def cmd_bench(args):
     elif args.bench_command == 'faults':
         bench.faults_command(args.out)
     elif args.bench_command == 'sensitivity':
-        from hfuzzy_nav.tools.sensitivity import sensitivity_command
+        from hfuzzy_nav.studies.sensitivity import sensitivity_command
         sensitivity_command(args.controller, args.out, json_path=args.json)
     elif args.bench_command == 'ablation':
-        from hfuzzy_nav.tools.ablation import ablation_command
+        from hfuzzy_nav.studies.ablation import ablation_command
         ablation_command(args.out, json_path=args.json)
     elif args.bench_command == 'tuned':
-        from hfuzzy_nav.tools.tuned_comparison import tuned_command
+        from hfuzzy_nav.studies.tuned_comparison import tuned_command
         tuned_command(args.out, trials=args.trials, seed=args.seed, batch=args.batch,
                       workers=args.workers, scheduler=args.scheduler, draws=args.draws,
                       per_task=args.per_task)
     elif args.bench_command == 'calibrate':
-        from hfuzzy_nav.tools.calibration import calibrate_command
+        from hfuzzy_nav.studies.calibration import calibrate_command
         calibrate_command(args.out, write_preset=args.write_preset)
     else:
         bench.compute_command(args.out, json_path=args.json, graph=not args.no_graph,
@@ -89,7 +89,7 @@ def cmd_bench(args):
 
 
 def cmd_tune(args):
-    from hfuzzy_nav.tools.tuning import tune_command
+    from hfuzzy_nav.studies.tuning import tune_command
     tune_command(args.preset, robot_file=args.robot, scenarios=args.scenarios, cases=args.cases,
                  trials=args.trials, workers=args.workers, scheduler=args.scheduler,
                  seed=args.seed, batch=args.batch, out=args.out,
@@ -99,21 +99,21 @@ def cmd_tune(args):
 
 
 def cmd_excite(args):
-    from hfuzzy_nav.tools.excite import excite_command
+    from hfuzzy_nav.sysid.excite import excite_command
     excite_command(args.profile, args.amplitude_V, args.duration, args.record, args.sim,
                    params_file=args.params, log_dir=args.log_dir)
     return 0
 
 
 def cmd_identify(args):
-    from hfuzzy_nav.tools.identify import identify_command
+    from hfuzzy_nav.sysid.identify import identify_command
     identify_command(args.bag, robot_file=args.robot, fit=args.fit, out=args.out,
                      json_path=args.json, plots_dir=args.plots, strict=args.strict)
     return 0
 
 
 def cmd_params(args):
-    from hfuzzy_nav.tools.param_tables import params_command
+    from hfuzzy_nav.reports.param_tables import params_command
     return params_command(args.readme, write=args.write)
 
 

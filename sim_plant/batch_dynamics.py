@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from sim_plant.dynamics import GRAVITY_MPS2, PlantState, continuous_model, discretise
-from sim_plant.robot import RobotStack
+from hfuzzy_nav.core.robot import RobotStack
 
 SYNC_STEPS = 64     # phasors recomputed exactly this often: their drift stays near 1e-14
 MAX_RUNS = 32       # up to this many runs of identical robots: a dgemm each, else einsum

@@ -7,7 +7,7 @@ import sys
 import time
 from pathlib import Path
 
-from hfuzzy_nav.tools.launcher import pid_alive  # noqa: F401 - the tests' one too
+from hfuzzy_nav.launching.launcher import pid_alive  # noqa: F401 - the tests' one too
 
 ROOT = Path(__file__).resolve().parent.parent
 

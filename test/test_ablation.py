@@ -6,7 +6,7 @@ import json
 from hfuzzy_nav.core.config import config_dir, load_yaml
 from hfuzzy_nav.core.presets import load_preset
 from hfuzzy_nav.core.schema import flatten
-from hfuzzy_nav.tools import ablation as abl
+from hfuzzy_nav.studies import ablation as abl
 
 
 def test_the_additions_are_the_keys_enhanced_sets_that_differ_from_paper():

@@ -9,8 +9,8 @@ from rclpy.serialization import serialize_message
 from hfuzzy_nav.core.errors import HfuzzyError
 from hfuzzy_nav.core.path_timing import SpeedLimits, timed_reference
 from hfuzzy_nav.ros.conversions import odometry_msg, reference_to_path, s_to_stamp
-from hfuzzy_nav.tools.analysis import analyze
-from hfuzzy_nav.tools.bag import BagWriter
+from hfuzzy_nav.reports.analysis import analyze
+from hfuzzy_nav.bags.bag import BagWriter
 from untimed_paths import untimed_path
 
 START_S = 100.0

@@ -61,7 +61,7 @@ def test_unknown_topic_and_bad_remap_for_play(bags):
 
 
 def flip_inside_a_chunk(bag):
-    from hfuzzy_nav.tools.bag_scan import scan
+    from hfuzzy_nav.bags.bag_scan import scan
     mcap = next(bag.glob('*.mcap'))
     data = bytearray(mcap.read_bytes())
     offset, _ = scan(bytes(data)).chunks[1]

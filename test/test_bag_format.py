@@ -8,7 +8,7 @@ from nav_msgs.msg import Odometry
 from rclpy.serialization import serialize_message
 from rosbags.rosbag2 import Reader
 
-from hfuzzy_nav.tools.bag import BagReader, BagWriter, decode, typestore
+from hfuzzy_nav.bags.bag import BagReader, BagWriter, decode, typestore
 
 TWIST = 'geometry_msgs/msg/Twist'
 ODOM = 'nav_msgs/msg/Odometry'

@@ -6,8 +6,8 @@ import shutil
 
 import pytest
 
-from hfuzzy_nav.tools.bag import BagError, BagReader, repair
-from hfuzzy_nav.tools.bag_scan import scan
+from hfuzzy_nav.bags.bag import BagError, BagReader, repair
+from hfuzzy_nav.bags.bag_scan import scan
 from test_bag_format import write_bag
 
 TRIALS = 100

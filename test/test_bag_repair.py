@@ -7,7 +7,7 @@ import time
 import pytest
 from geometry_msgs.msg import Twist
 
-from hfuzzy_nav.tools.bag import BagError, BagReader, decode, repair
+from hfuzzy_nav.bags.bag import BagError, BagReader, decode, repair
 from ros_harness import NodeProc
 from test_bag_format import write_bag
 
@@ -50,7 +50,7 @@ def test_repair_refuses_what_is_not_mcap(tmp_path):
 
 def test_recorder_killed_with_sigkill_loses_at_most_the_last_second(tmp_path, probe):
     bag = tmp_path / 'killed'
-    rec = NodeProc('hfuzzy_nav.tools.recorder', '-p', f'output:={bag}',
+    rec = NodeProc('hfuzzy_nav.ros.recorder', '-p', f'output:={bag}',
                    '-p', 'topics:=[chatter]', log_dir=tmp_path)
     pub = probe.publisher(Twist, 'chatter')
     try:

@@ -28,7 +28,7 @@ from mcap.writer import Writer as McapWriter
 from nav_msgs.msg import Odometry, Path as PathMsg
 from rclpy.serialization import serialize_message
 
-from hfuzzy_nav.tools.bag import (BagReader, BagWriter, DEFAULT_QOS, INFINITE_DURATION, qos_yaml,
+from hfuzzy_nav.bags.bag import (BagReader, BagWriter, DEFAULT_QOS, INFINITE_DURATION, qos_yaml,
                                   repair, typestore)
 
 TWIST = 'geometry_msgs/msg/Twist'

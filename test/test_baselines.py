@@ -12,9 +12,9 @@ from hfuzzy_nav.core.baselines import KanayamaSteering, PIWheelController, PureP
 from hfuzzy_nav.core.presets import load_preset
 from hfuzzy_nav.core.reference import PathReference, SampledReference, SegmentPath, TrapezoidSpeed, line
 from hfuzzy_nav.core.scenarios import load_scenario
-from hfuzzy_nav.tools.simulate import run_closed_loop
+from hfuzzy_nav.sim.simulate import run_closed_loop
 from ros_harness import ROOT
-from sim_plant.robot import load_robot
+from hfuzzy_nav.core.robot import load_robot
 
 
 @pytest.mark.parametrize('controller', ['kanayama', 'pure_pursuit'])

@@ -12,7 +12,7 @@ import pytest
 
 from sim_plant.batch_encoders import BatchEncoders
 from sim_plant.encoders import NOISE_BLOCK, Encoders
-from sim_plant.robot import load_robot
+from hfuzzy_nav.core.robot import load_robot
 
 
 def test_block_draws_are_the_stream_of_single_draws():

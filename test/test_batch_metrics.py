@@ -15,7 +15,7 @@ import pytest
 from hfuzzy_nav.core.batch_metrics import nearest_fast, tracking_metrics_batch
 from hfuzzy_nav.core.metrics import METRIC_KEYS, tracking_metrics
 from hfuzzy_nav.core.reference import SampledReference
-from hfuzzy_nav.tools.simulate import LOG_COLUMNS, load_run_inputs, simulate
+from hfuzzy_nav.sim.simulate import LOG_COLUMNS, load_run_inputs, simulate
 
 COLUMNS = ('x_m', 'y_m', 'theta_rad', 'v_mps', 'w_radps')
 RUNS = {}

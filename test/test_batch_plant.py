@@ -19,7 +19,7 @@ from sim_plant import batch_dynamics_kernel as plant_kernel
 from sim_plant.batch_dynamics import BatchPlant, exact_steps
 from sim_plant.batch_dynamics_kernel import CompiledBatchPlant
 from sim_plant.dynamics import DiffDrivePlant, PlantState, continuous_model, discretise
-from sim_plant.robot import load_robot
+from hfuzzy_nav.core.robot import load_robot
 
 needs_numba = pytest.mark.skipif(not plant_kernel.AVAILABLE, reason='numba is not installed')
 BOTH = [BatchPlant, pytest.param(CompiledBatchPlant, marks=needs_numba)]

@@ -10,8 +10,8 @@ import pytest
 from hfuzzy_nav.core import batch_kernels as core_kernels
 from hfuzzy_nav.core.scenarios import builtin_scenarios
 from sim_plant import batch_dynamics_kernel as plant_kernels
-from hfuzzy_nav.tools.batch_sim import saturated_fraction, simulate_batch
-from hfuzzy_nav.tools.simulate import LOG_COLUMNS, load_run_inputs, simulate
+from hfuzzy_nav.sim.batch_sim import saturated_fraction, simulate_batch
+from hfuzzy_nav.sim.simulate import LOG_COLUMNS, load_run_inputs, simulate
 
 PLANTS = {
     'payload, motors swapped': ['plant.payload_kg=50', 'plant.left_motor.armature_resistance_ohm=0.233',
@@ -133,7 +133,7 @@ def test_worker_processes_give_the_same_lanes():
 
 
 def test_plan_batches_groups_by_structure_and_splits_for_workers():
-    from hfuzzy_nav.tools.batch_sim import plan_batches
+    from hfuzzy_nav.sim.batch_sim import plan_batches
     cases = [load_run_inputs('left_turn', p) for p in ('paper', 'enhanced', 'paper', 'kanayama')]
     batches = plan_batches(cases)
     assert sorted(map(sorted, batches)) == [[0, 2], [1], [3]]

@@ -4,7 +4,7 @@ import json
 import subprocess
 import sys
 
-from hfuzzy_nav.tools.bench import control_matrix, matrix_markdown, simpful_system
+from hfuzzy_nav.studies.bench import control_matrix, matrix_markdown, simpful_system
 from hfuzzy_nav.core.presets import load_preset
 from ros_harness import ROOT
 

@@ -2,7 +2,7 @@
 repeatable, sees the S-curve only, and starts from the principled preset."""
 from hfuzzy_nav.core.config import config_dir
 from hfuzzy_nav.core.presets import load_preset_dict, preset_path
-from hfuzzy_nav.tools import calibration
+from hfuzzy_nav.studies import calibration
 
 
 def test_the_fitted_preset_is_what_the_calibration_finds():

@@ -2,7 +2,7 @@ import math
 from dataclasses import replace
 
 from sim_plant.encoders import Encoders
-from sim_plant.robot import load_robot
+from hfuzzy_nav.core.robot import load_robot
 
 
 def test_quantizes_to_whole_ticks():

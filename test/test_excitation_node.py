@@ -178,7 +178,7 @@ def test_an_amplitude_above_the_supply_is_refused(procs):
 
 
 def test_excite_sim_records_a_bag(probe, tmp_path):
-    from hfuzzy_nav.tools.bag import BagReader
+    from hfuzzy_nav.bags.bag import BagReader
     bag = tmp_path / 'excite'
     proc = start_cli('excite', '--sim', '--duration', '3', '--profile', 'prbs', '--record', bag)
     code = wait_cli(probe, proc, timeout=90.0)

@@ -7,7 +7,7 @@ import sys
 import yaml
 
 from ros_harness import ROOT
-from sim_plant.robot import load_robot
+from hfuzzy_nav.core.robot import load_robot
 
 TRUTH = {('left_motor', 'armature_resistance_ohm'): 0.6188,      # +30 %
          ('right_motor', 'armature_resistance_ohm'): 0.3029,

@@ -1,10 +1,10 @@
 """The fault suite: every node a process over DDS, faults injected mid-run
-(hfuzzy_nav/tools/faults.py; `hfuzzy-nav bench faults` prints the table)."""
+(hfuzzy_nav/studies/faults.py; `hfuzzy-nav bench faults` prints the table)."""
 import signal
 
 import pytest
 
-from hfuzzy_nav.tools import faults
+from hfuzzy_nav.studies import faults
 
 
 @pytest.mark.parametrize('victim', ['velocity_controller', 'fuzzy_steering', 'odometry',

@@ -7,9 +7,9 @@ import sys
 
 from hfuzzy_nav.core.presets import load_preset
 from hfuzzy_nav.core.scenarios import load_scenario
-from hfuzzy_nav.tools.simulate import run_closed_loop
+from hfuzzy_nav.sim.simulate import run_closed_loop
 from ros_harness import ROOT, pid_alive
-from sim_plant.robot import load_robot
+from hfuzzy_nav.core.robot import load_robot
 
 
 def launch(*args, timeout=180):

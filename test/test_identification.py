@@ -10,7 +10,7 @@ from sim_plant.identification import (DEFAULT_KEYS, Record, get_value, identify,
                                             with_values)
 from sim_plant.dynamics import DiffDrivePlant
 from sim_plant.encoders import Encoders
-from sim_plant.robot import load_robot
+from hfuzzy_nav.core.robot import load_robot
 
 DT = 0.01
 DURATION_S = 30.0
@@ -138,7 +138,7 @@ def test_without_effort_combinations_recovered_and_the_rest_named(without_effort
 def test_identified_model_in_closed_loop_s_curve(with_effort, without_effort, start, truth):
     from hfuzzy_nav.core.presets import load_preset
     from hfuzzy_nav.core.scenarios import load_scenario
-    from hfuzzy_nav.tools.simulate import run_closed_loop
+    from hfuzzy_nav.sim.simulate import run_closed_loop
     scenario, preset = load_scenario('s_curve'), load_preset('paper')
     enc = dict(encoder_ticks_per_rev=truth.encoder_ticks_per_rev,
                encoder_noise_std_rad=truth.encoder_noise_std_rad, random_seed=truth.random_seed)

@@ -8,9 +8,9 @@ from std_msgs.msg import Float64MultiArray
 
 from hfuzzy_nav import cli
 from sim_plant.identification import DEFAULT_KEYS, get_value
-from hfuzzy_nav.tools.bag import BagWriter
-from hfuzzy_nav.tools.identify import applied_per_interval, record_from_bag
-from sim_plant.robot import default_robot_file, load_robot
+from hfuzzy_nav.bags.bag import BagWriter
+from hfuzzy_nav.sysid.identify import applied_per_interval, record_from_bag
+from hfuzzy_nav.core.robot import default_robot_file, load_robot
 from test_identification import excitation, hidden_truth, plant_record
 
 JS = 'sensor_msgs/msg/JointState'

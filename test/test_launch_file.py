@@ -14,7 +14,7 @@ import yaml
 from hfuzzy_nav.core.presets import BUILTIN_PRESETS
 from hfuzzy_nav.core.scenarios import builtin_scenarios, load_scenario
 from hfuzzy_nav.ros import graph
-from hfuzzy_nav.tools.launcher import Launch, command_line, write_run_params
+from hfuzzy_nav.launching.launcher import Launch, command_line, write_run_params
 from ros_harness import ROOT
 
 

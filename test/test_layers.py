@@ -1,4 +1,4 @@
-"""Imports go one way: core <- sim_plant <- ros <- tools <- cli. Read with
+"""Imports go one way: core <- sim_plant, bags <- ros <- the user's tools <- cli. Read with
 ast from every module of the package (no import needed)."""
 import ast
 from pathlib import Path
@@ -32,18 +32,29 @@ def imports(path, source=None):
     return out
 
 
+# Each folder of the package and its layer; a module may import only from its
+# own layer or a lower one.
+LAYERS = {
+    'hfuzzy_nav.core': 1,           # the controller of Fig. 2, the robot description
+    'sim_plant': 2,                 # the simulated robot
+    'hfuzzy_nav.bags': 2,           # the bag file format
+    'hfuzzy_nav.ros': 3,            # nodes and their helpers
+    'hfuzzy_nav.sim': 4,            # what a user runs: the simulators,
+    'hfuzzy_nav.studies': 4,        # benchmarks and tuning,
+    'hfuzzy_nav.sysid': 4,          # excitation and identification,
+    'hfuzzy_nav.launching': 4,      # the launcher,
+    'hfuzzy_nav.reports': 4,        # analysis, plots and tables
+    'hfuzzy_nav.cli': 5,
+}
+
+
 def layer(module):
-    if module == 'hfuzzy_nav.cli':
-        return 5
-    if module.startswith('hfuzzy_nav.tools'):
-        return 4
-    if module.startswith('hfuzzy_nav.ros'):
-        return 3
-    if module.startswith('sim_plant'):
-        return 2
-    if module.startswith('hfuzzy_nav.core'):
-        return 1
-    return 0   # hfuzzy_nav/__init__.py
+    for prefix, level in LAYERS.items():
+        if module == prefix or module.startswith(prefix + '.'):
+            return level
+    if module == 'hfuzzy_nav':
+        return 0
+    raise AssertionError(f'{module}: in no layer; add its folder to LAYERS')
 
 
 def imported_layers(names):
@@ -79,7 +90,7 @@ def test_no_two_modules_share_a_name_and_none_shadows_the_standard_library():
     leaves = {}
     for module, _ in ALL:
         leaf = module.rsplit('.', 1)[-1]
-        if leaf in ('__init__', 'hfuzzy_nav', 'sim_plant', 'core', 'ros', 'tools'):
+        if module in LAYERS or module == 'hfuzzy_nav':
             continue
         assert leaf not in leaves, f'{module} and {leaves.get(leaf)}'
         assert leaf not in sys.stdlib_module_names, f'{module} is named after the standard library'
@@ -87,7 +98,23 @@ def test_no_two_modules_share_a_name_and_none_shadows_the_standard_library():
 
 
 def test_the_layer_test_sees_a_violation():
-    names = imports(None, 'import rclpy\ndef f():\n    from hfuzzy_nav.tools.bag import BagReader\n')
+    names = imports(None, 'import rclpy\ndef f():\n    from hfuzzy_nav.studies.bench import main\n')
     assert 'rclpy' in names
-    assert imported_layers(names) == {'hfuzzy_nav.tools.bag': 4, 'hfuzzy_nav.tools.bag.BagReader': 4}
+    assert imported_layers(names) == {'hfuzzy_nav.studies.bench': 4, 'hfuzzy_nav.studies.bench.main': 4}
     assert layer('hfuzzy_nav.core.fuzzy') < layer('sim_plant.dynamics') < layer('hfuzzy_nav.ros.graph')
+
+
+def test_nodes_live_only_in_ros():
+    """A class built on an rclpy node (directly or through the base in ros/common.py)
+    anywhere but hfuzzy_nav/ros/ is a node hidden among the tools."""
+    bases = ('Node', 'HfuzzyNode', 'GuardedNode', 'LifecycleNode')
+    hidden = []
+    for module, path in ALL:
+        if layer(module) == 3:
+            continue
+        for cls in ast.walk(ast.parse(path.read_text())):
+            if isinstance(cls, ast.ClassDef):
+                names = {b.id if isinstance(b, ast.Name) else getattr(b, 'attr', '') for b in cls.bases}
+                if names & set(bases):
+                    hidden.append(f'{module}.{cls.name}')
+    assert not hidden, f'nodes outside hfuzzy_nav/ros/: {hidden}'

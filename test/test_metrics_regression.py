@@ -30,8 +30,8 @@ import pytest
 
 from hfuzzy_nav.core.presets import BUILTIN_PRESETS
 from hfuzzy_nav.core.scenarios import builtin_scenarios
-from hfuzzy_nav.tools.bench import control_matrix
-from hfuzzy_nav.tools.simulate import load_run_inputs, simulate
+from hfuzzy_nav.studies.bench import control_matrix
+from hfuzzy_nav.sim.simulate import load_run_inputs, simulate
 
 DATA = Path(__file__).parent / 'data'
 TIMING = ('wall_time_s', 'real_time_factor')
@@ -90,7 +90,7 @@ def test_the_tolerance_is_loosened_only_where_rounding_moves_a_figure():
 
 
 def scenario_runs(offset=None):
-    from hfuzzy_nav.tools.bench import offset_start
+    from hfuzzy_nav.studies.bench import offset_start
     out = {}
     for sc in builtin_scenarios():
         for p in BUILTIN_PRESETS:

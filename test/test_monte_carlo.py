@@ -12,10 +12,10 @@ import yaml
 
 from hfuzzy_nav.core.config import load_yaml
 from hfuzzy_nav.core.errors import ConfigError
-from hfuzzy_nav.tools.monte_carlo import (COLUMNS, default_spec_file, draw_cases, draw_plant,
+from hfuzzy_nav.studies.monte_carlo import (COLUMNS, default_spec_file, draw_cases, draw_plant,
                                           load_spec, percentile, summarize)
 from ros_harness import ROOT
-from sim_plant.robot import load_robot
+from hfuzzy_nav.core.robot import load_robot
 
 
 def spec_dict(**changes):

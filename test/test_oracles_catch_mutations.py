@@ -14,7 +14,7 @@ import yaml
 from fuzzy_oracle import (CONFIG_DIR, SYSTEMS, assert_fuzzy_matches, oracle_system, read_preset,
                           read_rules, sample_inputs)
 from hfuzzy_nav.core.presets import load_preset
-from sim_plant.robot import load_robot
+from hfuzzy_nav.core.robot import load_robot
 from test_plant_matches_equations import PROFILES, ROBOT_YAML, assert_plant_matches
 
 PAPER = CONFIG_DIR / 'controllers' / 'paper.yaml'

@@ -1,5 +1,5 @@
 """The launcher says when the graph could not keep up."""
-from hfuzzy_nav.tools.launcher import overload_warnings
+from hfuzzy_nav.launching.launcher import overload_warnings
 
 
 def test_overload_is_reported_when_the_graph_falls_behind():

@@ -65,7 +65,7 @@ IMPLIED = {
 # requirements.txt: optional, the code catches the ImportError.
 OPTIONAL_RUNTIME = {
     # the compute benchmark compares the fuzzy engine with simpful when it is installed
-    'simpful': 'hfuzzy_nav/tools/bench.py',
+    'simpful': 'hfuzzy_nav/studies/bench.py',
 }
 # Dependencies nothing imports, each with why it is declared anyway. An entry
 # that becomes imported fails test_the_allowances_are_still_needed: remove it.

@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
 from sim_plant.dynamics import DiffDrivePlant
-from sim_plant.robot import load_robot
+from hfuzzy_nav.core.robot import load_robot
 
 
 def varying_volts(t):
@@ -141,7 +141,7 @@ def test_slope_pulls_the_robot_downhill():
 
 def test_wheel_torques_are_the_motor_torque_at_the_wheel():
     from sim_plant.dynamics import DiffDrivePlant, PlantState, wheel_torques_Nm
-    from sim_plant.robot import load_robot
+    from hfuzzy_nav.core.robot import load_robot
     robot = load_robot()
     plant = DiffDrivePlant(robot, PlantState())
     for _ in range(40):                      # 0.1 s of unequal voltages

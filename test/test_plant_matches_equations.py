@@ -53,7 +53,7 @@ import yaml
 from scipy.integrate import solve_ivp
 
 from sim_plant.dynamics import DiffDrivePlant
-from sim_plant.robot import load_robot
+from hfuzzy_nav.core.robot import load_robot
 
 CONFIG_DIR = Path(__file__).resolve().parent.parent / 'config'
 ROBOT_YAML = CONFIG_DIR / 'robot.yaml'

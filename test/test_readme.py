@@ -3,7 +3,7 @@ its layout table lists every module, and the commands it shows exist."""
 import re
 
 from hfuzzy_nav.cli import build_parser
-from hfuzzy_nav.tools.param_tables import render, tables
+from hfuzzy_nav.reports.param_tables import render, tables
 from ros_harness import ROOT
 
 README = (ROOT / 'README.md').read_text()
@@ -14,7 +14,7 @@ def test_the_parameter_tables_are_the_schemas():
 
 
 def test_a_changed_schema_would_be_caught(monkeypatch):
-    from hfuzzy_nav.tools import param_tables
+    from hfuzzy_nav.reports import param_tables
     monkeypatch.setattr(param_tables, 'robot_table', lambda: '| changed |')
     assert render(README) != README
 

@@ -13,7 +13,7 @@ from mcap_ros2.decoder import DecoderFactory
 from nav_msgs.msg import Odometry
 from rosbags.rosbag2 import Reader
 
-from hfuzzy_nav.tools.bag import BagReader, decode
+from hfuzzy_nav.bags.bag import BagReader, decode
 from ros_harness import ROOT, NodeProc, start_cli, wait_cli
 
 COMPARED = ('max_position_error_m', 'rms_position_error_m', 'max_cross_track_error_m',

@@ -9,9 +9,9 @@ import pytest
 
 from hfuzzy_nav.core.presets import load_preset
 from hfuzzy_nav.core.scenarios import load_scenario
-from hfuzzy_nav.tools.calibration import TARGET_SCENARIO
-from hfuzzy_nav.tools.simulate import run_closed_loop
-from sim_plant.robot import load_robot
+from hfuzzy_nav.studies.calibration import TARGET_SCENARIO
+from hfuzzy_nav.sim.simulate import run_closed_loop
+from hfuzzy_nav.core.robot import load_robot
 
 # (scenario, metric): (kind, value, tolerance, what the paper says). 'about'
 # compares within the tolerance, 'at_most' is the paper's own bound.

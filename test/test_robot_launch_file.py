@@ -9,9 +9,9 @@ from nav_msgs.msg import Odometry, Path
 from hfuzzy_nav.core.errors import ConfigError
 from hfuzzy_nav.ros import graph
 from hfuzzy_nav.ros.qos import PATH_QOS
-from hfuzzy_nav.tools.launcher import command_line, write_run_params
+from hfuzzy_nav.launching.launcher import command_line, write_run_params
 from ros_harness import ROOT, NodeProc
-from sim_plant.robot import load_robot
+from hfuzzy_nav.core.robot import load_robot
 from test_launch_file import load_launch_file
 from untimed_paths import untimed_path
 

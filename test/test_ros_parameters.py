@@ -2,7 +2,7 @@
 range, choices, read-only."""
 from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.parameters import descriptor
-from sim_plant.robot import ROBOT_SCHEMA
+from hfuzzy_nav.core.robot import ROBOT_SCHEMA
 
 
 def test_a_descriptor_carries_the_unit_range_and_liveness():

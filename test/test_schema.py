@@ -8,7 +8,7 @@ from hfuzzy_nav.core import config, presets
 from hfuzzy_nav.core.errors import ConfigError
 from hfuzzy_nav.core.presets import BUILTIN_PRESETS, PRESET_SCHEMA, load_preset, load_preset_dict, preset_path
 from hfuzzy_nav.core.schema import Param, Schema, flatten
-from sim_plant.robot import ROBOT_SCHEMA, load_robot_dict, robot_from_dict
+from hfuzzy_nav.core.robot import ROBOT_SCHEMA, load_robot_dict, robot_from_dict
 
 
 def test_the_robot_schema_declares_exactly_the_keys_of_robot_yaml():

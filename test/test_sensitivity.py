@@ -6,9 +6,9 @@ import pytest
 
 from hfuzzy_nav.core.metrics import SETTLING_BAND_M
 from hfuzzy_nav.core.presets import load_preset
-from hfuzzy_nav.tools import sensitivity as sens
-from hfuzzy_nav.tools.simulate import load_run_inputs
-from sim_plant.robot import load_robot_dict
+from hfuzzy_nav.studies import sensitivity as sens
+from hfuzzy_nav.sim.simulate import load_run_inputs
+from hfuzzy_nav.core.robot import load_robot_dict
 
 BASE = load_preset('paper').values
 ROBOT, _ = load_robot_dict()

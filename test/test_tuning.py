@@ -20,7 +20,7 @@ from hfuzzy_nav.core.presets import (BUILTIN_PRESETS, PRESET_SCHEMA, TUNED_BY_LO
                                      TUNED_BY_STEERING, load_preset, load_preset_dict, preset_path,
                                      tunable_keys)
 from hfuzzy_nav.core.schema import Param, flatten
-from hfuzzy_nav.tools import tuning
+from hfuzzy_nav.studies import tuning
 
 FS_KEYS = {'steering.lookahead_m', 'steering.inputs.d_e.scale', 'steering.inputs.phi.scale',
            'steering.outputs.v_d.scale', 'steering.outputs.w_d.scale'}
@@ -145,7 +145,7 @@ def test_an_evaluation_is_that_arithmetic_on_the_simulated_metrics():
     for c in result['cells']:
         assert c['objective'] == c['max_position_error_m'] + 0.5 * c['saturated_fraction']
     assert result['value'] == tuning.objective(result['cells'])
-    from hfuzzy_nav.tools.simulate import load_run_inputs, simulate
+    from hfuzzy_nav.sim.simulate import load_run_inputs, simulate
     direct = simulate(load_run_inputs('left_turn', 'kanayama')).metrics
     # simulate_batch's lanes equal the scalar loop to test_batch_sim's tolerance, not bit for bit
     assert result['cells'][0]['max_position_error_m'] == pytest.approx(
@@ -229,7 +229,7 @@ def test_the_cli_defaults_are_the_tuners():
     assert tuple(args.eval_scenarios) == tuning.HELD_OUT_SCENARIOS
     assert (args.trials, args.batch, args.workers, args.per_task) == (
         tuning.DEFAULT_TRIALS, tuning.DEFAULT_BATCH, tuning.DEFAULT_WORKERS, tuning.DEFAULT_PER_TASK)
-    from hfuzzy_nav.tools import tuned_comparison
+    from hfuzzy_nav.studies import tuned_comparison
     args = cli.build_parser().parse_args(['bench', 'tuned'])
     assert args.trials == tuned_comparison.DEFAULT_TRIALS and args.per_task == tuning.DEFAULT_PER_TASK
     assert args.draws == tuned_comparison.DEFAULT_DRAWS
@@ -396,14 +396,14 @@ def test_a_remote_scheduler_and_two_worker_processes_give_the_same_best(local, t
 # ---------------------------------------------------------------- bench tuned
 
 def test_win_shares_split_ties():
-    from hfuzzy_nav.tools.tuned_comparison import win_shares
+    from hfuzzy_nav.studies.tuned_comparison import win_shares
     shares = win_shares({'a': [1.0, 2.0, 3.0, 1.0], 'b': [2.0, 1.0, 3.0, 1.0], 'c': [3.0, 3.0, 1.0, 2.0]})
     assert shares == {'a': 0.375, 'b': 0.375, 'c': 0.25}
 
 
 def test_bench_tuned_on_a_small_budget(tmp_path, monkeypatch, capsys):
     """Every family tuned with the same budget, compared on held-out cells and draws."""
-    from hfuzzy_nav.tools import tuned_comparison as tc
+    from hfuzzy_nav.studies import tuned_comparison as tc
     monkeypatch.setattr(tc, 'TUNING_SCENARIOS', ('left_turn',))
     monkeypatch.setattr(tc, 'TUNING_CASES', ('nominal',))
     monkeypatch.setattr(tc, 'HELD_OUT', ('slalom',))

@@ -1,4 +1,4 @@
-# Written by `hfuzzy-nav tune --preset paper` (hfuzzy_nav/tools/tuning.py): the base preset with the best trial's values.
+# Written by `hfuzzy-nav tune --preset paper` (hfuzzy_nav/studies/tuning.py): the base preset with the best trial's values.
 # Objective: mean over the scenarios x cases of max_position_error_m + 0.5 m x saturated_fraction (the share of control samples with a wheel command at the supply voltage),
 # over scenarios s_curve, left_turn, circle x cases nominal, payload +50 kg, motors swapped.
 # Best: trial 45 of 64, 0.0917221 (untuned 0.393643); TPE seed 0, rounds of 8.

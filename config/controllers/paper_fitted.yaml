@@ -1,5 +1,5 @@
 # Preset "paper_fitted": written by `hfuzzy-nav bench calibrate --write-preset`
-# (hfuzzy_nav/tools/calibration.py); do not edit by hand. The principled
+# (hfuzzy_nav/studies/calibration.py); do not edit by hand. The principled
 # `paper` preset with three open choices fitted to Fig. 8 alone (S-curve:
 # max position error 0.28 m, max orientation error <= 0.07 rad) on a fixed grid;
 # the fit reached 0.264 m and 0.078 rad. Fig. 7 and Fig. 6 are predictions.

@@ -38,7 +38,7 @@ from hfuzzy_nav.ros.parameters import StartupError, declare_robot
 from hfuzzy_nav.ros.qos import CLOCK_QOS, CONTROL_QOS
 from sim_plant.dynamics import DiffDrivePlant, PlantState, wheel_torques_Nm
 from sim_plant.encoders import Encoders
-from sim_plant.robot import robot_from_flat
+from hfuzzy_nav.core.robot import robot_from_flat
 
 
 MAX_CATCH_UP_S = 1.0   # on wall time: a longer gap between ticks is a stall, skipped

@@ -13,7 +13,7 @@ from hfuzzy_nav.core.config import config_dir
 from hfuzzy_nav.core.presets import PRESET_SCHEMA, preset_path
 from hfuzzy_nav.core.errors import ConfigError
 from hfuzzy_nav.core.schema import Param, Schema, flatten, name_matches, nearest
-from sim_plant.robot import ROBOT_SCHEMA, load_robot_dict
+from hfuzzy_nav.core.robot import ROBOT_SCHEMA, load_robot_dict
 
 PACKAGE = 'hfuzzy_nav'
 MODES = ('position', 'velocity')
@@ -208,7 +208,7 @@ NODES = (
                   Param('profile_period_s', 'double', 's', 'period of the cmd_vel_in stream in '
                         'velocity mode', default=0.01, low=0.001, high=1.0, read_only=True),
               ])),
-    NodeEntry('recorder', 'hfuzzy_nav.tools.recorder',
+    NodeEntry('recorder', 'hfuzzy_nav.ros.recorder',
               'raw subscriptions to the graph\'s topics, written to a rosbag2 MCAP bag',
               Schema('recorder', [
                   Param('output', 'string', '', 'bag directory to create', default='bags/run',

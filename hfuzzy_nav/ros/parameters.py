@@ -9,7 +9,7 @@ from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescr
 from hfuzzy_nav.core.errors import ConfigError, HfuzzyError
 from hfuzzy_nav.core.schema import FROM_FILE, name_matches, nearest
 from hfuzzy_nav.ros.graph import every_parameter_name
-from sim_plant.robot import ROBOT_SCHEMA, load_robot_dict
+from hfuzzy_nav.core.robot import ROBOT_SCHEMA, load_robot_dict
 
 ALWAYS_ALLOWED_PREFIXES = ('qos_overrides.',)   # rclpy's own, read at publisher creation
 

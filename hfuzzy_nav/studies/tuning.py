@@ -83,8 +83,8 @@ def objective(cells):
 
 def all_cases(robot_file=None):
     """{case name: plant overrides} of bench.perturbations on the robot file's mapping."""
-    from hfuzzy_nav.tools.bench import perturbations
-    from sim_plant.robot import load_robot_dict
+    from hfuzzy_nav.studies.bench import perturbations
+    from hfuzzy_nav.core.robot import load_robot_dict
     return perturbations(load_robot_dict(robot_file)[0])
 
 
@@ -121,8 +121,8 @@ def evaluate_many(preset_datas, cells, robot_file=None, sources=None, start_offs
     objective, 'error': None, 'cells': [...], 'wall_time_s': the call's}, or value None and
     the error when the preset is refused (ConfigError) or one of its runs is not finite.
     start_offset_m moves every scenario's start along x (rounding_spread)."""
-    from hfuzzy_nav.tools.batch_sim import RunInputs, simulate_batch
-    from sim_plant.robot import load_robot_dict, robot_from_dict
+    from hfuzzy_nav.sim.batch_sim import RunInputs, simulate_batch
+    from hfuzzy_nav.core.robot import load_robot_dict, robot_from_dict
     t0 = time.perf_counter()
     sources = sources or [f'preset {k}' for k in range(len(preset_datas))]
     presets, errors = [], []
@@ -489,7 +489,7 @@ def tuned_preset_text(record, path):
                           f"{_num(record['untuned_value'])} untuned)"}
     doc.update(unflatten(best['params']))
     head = [f"# Written by `hfuzzy-nav tune --preset {record['preset']}` "
-            f"(hfuzzy_nav/tools/tuning.py): the base preset with the best trial's values.",
+            f"(hfuzzy_nav/studies/tuning.py): the base preset with the best trial's values.",
             f"# Objective: {OBJECTIVE},",
             f"# over scenarios {', '.join(record['scenarios'])} x cases "
             f"{', '.join(record['cases'])}.",
@@ -501,7 +501,7 @@ def tuned_preset_text(record, path):
 
 def write_tuned_preset(record, path):
     """Write the tuned preset and check it loads back with exactly the best values."""
-    from hfuzzy_nav.tools.result_files import write_text
+    from hfuzzy_nav.reports.result_files import write_text
     write_text(path, tuned_preset_text(record, path))
     loaded = load_preset(str(path))
     flat = flatten(loaded.data)
@@ -513,7 +513,7 @@ def write_tuned_preset(record, path):
 
 def convergence_plot(records, path, title):
     """Every trial's objective and the best so far, against the trial number (log y)."""
-    from hfuzzy_nav.tools.plots import pyplot, save_figure
+    from hfuzzy_nav.reports.plots import pyplot, save_figure
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     done = [r for r in records if r['state'] == 'COMPLETE']
@@ -549,7 +549,7 @@ def tune_command(preset, robot_file=None, scenarios=DEFAULT_SCENARIOS, cases=DEF
                  eval_cases=None, per_task=DEFAULT_PER_TASK):
     """`hfuzzy-nav tune`: the study, the tuned preset, the convergence plot, the study JSON
     and the held-out evaluation, in `out` (default out/tune/<preset>)."""
-    from hfuzzy_nav.tools.result_files import write_json, write_text
+    from hfuzzy_nav.reports.result_files import write_json, write_text
     say = lambda text: print(text, file=sys.stderr, flush=True)   # noqa: E731
     check_scenarios(scenarios)                   # refused before a cluster starts
     case_overrides(cases, robot_file)

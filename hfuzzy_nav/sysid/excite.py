@@ -16,7 +16,7 @@ from hfuzzy_nav.core.errors import ConfigError, HfuzzyError
 from hfuzzy_nav.core.excitation_profiles import Excitation
 from hfuzzy_nav.ros import graph
 from hfuzzy_nav.ros.graph import PARENT_PID_ENV, LaunchedNode
-from hfuzzy_nav.tools.launcher import NodeProcess, command_line, stop_processes, write_run_params
+from hfuzzy_nav.launching.launcher import NodeProcess, command_line, stop_processes, write_run_params
 
 RECORDED_TOPICS = ('wheel_voltages', 'wheel_voltages_applied', 'joint_states')
 STARTUP_TIMEOUT_S = 60.0      # the node waits for joint_states and its subscribers this long at most
@@ -132,7 +132,7 @@ class Excite:
         out = {'status': status, 'log_dir': str(self.log_dir), 'bag': None, 'bag_counts': {},
                'excitation_log': excitation.log_path.read_text(errors='replace').strip()}
         if self.record_dir:
-            from hfuzzy_nav.tools.bag import BagReader, warn_stderr
+            from hfuzzy_nav.bags.bag import BagReader, warn_stderr
             out['bag'] = str(self.record_dir)
             out['bag_counts'] = BagReader(self.record_dir, warn=warn_stderr).counts()
         return out

@@ -9,8 +9,8 @@ import numpy as np
 
 from hfuzzy_nav.core.errors import HfuzzyError
 from sim_plant.identification import DEFAULT_KEYS, Record, identify, simulate_record
-from hfuzzy_nav.tools.bag import BagError, BagReader, decode, warn_stderr
-from sim_plant.robot import default_robot_file, load_robot
+from hfuzzy_nav.bags.bag import BagError, BagReader, decode, warn_stderr
+from hfuzzy_nav.core.robot import default_robot_file, load_robot
 
 
 def _find(reader, name):
@@ -295,7 +295,7 @@ def identify_command(bag, robot_file=None, fit=None, out='robot.yaml', json_path
     write_robot_yaml(start_file, result.values, out)
     print(f'robot: {out} (from {start_file}, the fitted values replaced)')
     if json_path:
-        from hfuzzy_nav.tools.result_files import write_json
+        from hfuzzy_nav.reports.result_files import write_json
         write_json(json_path, dict(result.as_dict(), bag=str(bag), robot_file=str(out)))
         print(f'report: {json_path}')
     if plots_dir:

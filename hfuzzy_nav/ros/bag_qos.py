@@ -3,7 +3,7 @@ from rclpy.duration import Duration
 from rclpy.qos import (DurabilityPolicy, HistoryPolicy, LivelinessPolicy, QoSProfile,
                        ReliabilityPolicy)
 
-from hfuzzy_nav.tools.bag import INFINITE_DURATION
+from hfuzzy_nav.bags.bag import INFINITE_DURATION
 
 _INFINITE_NS = INFINITE_DURATION['sec'] * 10 ** 9 + INFINITE_DURATION['nsec']
 

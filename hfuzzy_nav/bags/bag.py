@@ -22,7 +22,7 @@ from mcap.writer import Writer as McapWriter
 
 from hfuzzy_nav.core.config import MAX_FILE_BYTES, parse_yaml
 from hfuzzy_nav.core.errors import HfuzzyError
-from hfuzzy_nav.tools.bag_scan import scan
+from hfuzzy_nav.bags.bag_scan import scan
 
 METADATA_FILE = 'metadata.yaml'
 BAG_VERSION = 9

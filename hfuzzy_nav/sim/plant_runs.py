@@ -4,12 +4,12 @@ paper's model-validation loop, Fig. 6)."""
 import numpy as np
 
 from hfuzzy_nav.core.errors import HfuzzyError
-from hfuzzy_nav.tools.analysis import load_run
-from hfuzzy_nav.tools.result_files import write_csv, write_json
-from hfuzzy_nav.tools.simulate import split_overrides
+from hfuzzy_nav.reports.analysis import load_run
+from hfuzzy_nav.reports.result_files import write_csv, write_json
+from hfuzzy_nav.sim.simulate import split_overrides
 from sim_plant.open_loop import (TRAJECTORY_COLUMNS, read_voltage_csv, run_open_loop,
                                  run_voltage_steps)
-from sim_plant.robot import load_robot
+from hfuzzy_nav.core.robot import load_robot
 
 
 def replay_bag_voltages(robot, bag, strict=False):

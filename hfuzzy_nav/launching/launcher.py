@@ -164,7 +164,7 @@ class Launch:
 
     def run(self):
         import rclpy
-        from hfuzzy_nav.tools.launch_monitor import RunMonitor
+        from hfuzzy_nav.ros.launch_monitor import RunMonitor
         stats_file = self.log_dir / 'diff_drive_sim_stats.json'
         launched = graph.plan(self.graph_args(stats_file), self.scenario)
         run_params = write_run_params(self.log_dir / 'run.params.yaml', launched)
@@ -252,7 +252,7 @@ class Launch:
                'warnings': overload_warnings(metrics['sim_duration_s'] / wall, self.rate, stats,
                                              self.preset.sample_time_s)}
         if self.record_dir:
-            from hfuzzy_nav.tools.bag import BagReader, warn_stderr
+            from hfuzzy_nav.bags.bag import BagReader, warn_stderr
             out['bag'] = str(self.record_dir)
             out['bag_counts'] = BagReader(self.record_dir, warn=warn_stderr).counts()
         return out
@@ -299,7 +299,7 @@ def format_rates(result):
 def report_launch(result, json_path=None):
     """Print the metrics, rates, loop latency and recorded counts; write JSON."""
     from hfuzzy_nav.core.metrics import format_table
-    from hfuzzy_nav.tools.result_files import write_json
+    from hfuzzy_nav.reports.result_files import write_json
     print(format_table(result['metrics'], f'{result["scenario"]} with the {result["controller"]} '
                                           'controller, node graph over DDS'))
     print(format_rates(result))

@@ -28,7 +28,7 @@ from hfuzzy_nav.core.metrics import METRIC_KEYS
 from hfuzzy_nav.core.presets import load_preset
 from hfuzzy_nav.core.scenarios import builtin_scenarios, load_scenario
 from hfuzzy_nav.core.schema import Param, Schema
-from hfuzzy_nav.tools.bench import CONTROLLERS
+from hfuzzy_nav.studies.bench import CONTROLLERS
 
 MAX_DRAWS = 100_000
 MAX_SEED = 2 ** 63 - 1
@@ -281,7 +281,7 @@ def draw_cases(n, seed, spec=None):
     drawn value}}], the same for the same (n, seed, spec). The plant of a draw is
     load_robot(overrides=deep_merge(scenario.plant_overrides, plant_overrides)); the scale
     factors act on robot.yaml with the scenario's plant overrides, after the motor swap."""
-    from sim_plant.robot import load_robot_dict
+    from hfuzzy_nav.core.robot import load_robot_dict
     check_draw_count(n, seed)
     spec = load_spec(spec)
     u = np.random.default_rng(seed).random((n, len(COLUMNS)))
@@ -303,7 +303,7 @@ def draw_cases(n, seed, spec=None):
 
 def draw_plant(draw, scenario=None):
     """The RobotParams the plant of `draw` simulates."""
-    from sim_plant.robot import load_robot
+    from hfuzzy_nav.core.robot import load_robot
     scenario = scenario or load_scenario(draw['scenario'])
     return load_robot(overrides=deep_merge(scenario.plant_overrides, draw['plant_overrides']),
                       overrides_source=f"monte carlo draw {draw['draw']}")
@@ -323,8 +323,8 @@ def monte_carlo(n, seed, controllers=CONTROLLERS, spec=None, progress=True):
     """Every controller on the same n draws, in one simulate_batch call: {'rows':
     [{controller, draw, scenario, metrics, saturated_fraction}], 'summary': summarize(rows),
     'draws', n, seed, the distributions, and the wall times (s)}."""
-    from sim_plant.robot import load_robot_dict, robot_from_dict
-    from hfuzzy_nav.tools.batch_sim import RunInputs, simulate_batch
+    from hfuzzy_nav.core.robot import load_robot_dict, robot_from_dict
+    from hfuzzy_nav.sim.batch_sim import RunInputs, simulate_batch
     t0 = time.perf_counter()
     check_draw_count(n, seed)
     controllers = tuple(controllers)
@@ -489,7 +489,7 @@ def _settling_band():
 
 def monte_carlo_plot(result, path):
     """ECDFs over the draws of max and RMS position error, one line per controller, log x."""
-    from hfuzzy_nav.tools.plots import pyplot, save_figure
+    from hfuzzy_nav.reports.plots import pyplot, save_figure
     plt = pyplot()
     fig, axes = plt.subplots(1, len(PLOTTED), figsize=(6 * len(PLOTTED), 4.8), squeeze=False)
     for ax, key in zip(axes.flat, PLOTTED):
@@ -517,7 +517,7 @@ def monte_carlo_plot(result, path):
 def monte_carlo_command(n, seed, out_dir, controllers=CONTROLLERS, spec=None):
     """`hfuzzy-nav bench control --monte-carlo N`: run, print the summary and the wall time,
     write OUT/monte_carlo.md, .json and .png."""
-    from hfuzzy_nav.tools.result_files import write_json, write_text
+    from hfuzzy_nav.reports.result_files import write_json, write_text
     check_draw_count(n, seed)
     result = monte_carlo(n, seed, controllers, spec)
     md = monte_carlo_markdown(result)

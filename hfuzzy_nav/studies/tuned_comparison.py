@@ -14,7 +14,7 @@ import time
 from pathlib import Path
 
 from hfuzzy_nav.core.errors import HfuzzyError
-from hfuzzy_nav.tools import tuning
+from hfuzzy_nav.studies import tuning
 
 CONTROLLERS = ('paper', 'enhanced', 'kanayama', 'pure_pursuit')
 DEFAULT_TRIALS = 64
@@ -32,7 +32,7 @@ def monte_carlo_draws(n):
     """(draws, note): `n` Monte-Carlo plants on the held-out scenarios, or (None, why not)."""
     if n == 0:
         return None, 'not run (--draws 0)'
-    from hfuzzy_nav.tools.monte_carlo import default_spec_file, draw_cases, load_spec
+    from hfuzzy_nav.studies.monte_carlo import default_spec_file, draw_cases, load_spec
     from hfuzzy_nav.core.config import load_yaml
     data = load_yaml(default_spec_file())
     data['scenario'] = dict(data.get('scenario') or {}, choices=list(HELD_OUT))
@@ -80,8 +80,8 @@ def tuned_comparison(trials=DEFAULT_TRIALS, seed=0, batch=tuning.DEFAULT_BATCH,
                      progress=None, per_task=tuning.DEFAULT_PER_TASK):
     """The studies and both evaluations: a JSON-able result (the tuned preset mappings under
     result['tuned_data'])."""
-    from hfuzzy_nav.tools.bench import perturbations
-    from sim_plant.robot import load_robot_dict
+    from hfuzzy_nav.studies.bench import perturbations
+    from hfuzzy_nav.core.robot import load_robot_dict
     tuning.check_count(trials, '--trials', tuning.MAX_TRIALS)
     tuning.check_count(batch, '--batch', tuning.MAX_BATCH)
     if isinstance(draws, bool) or not isinstance(draws, int) or not 0 <= draws <= MAX_DRAWS:
@@ -225,7 +225,7 @@ def tuned_markdown(result):
 
 def convergence_plot(result, path):
     """Best-so-far objective against the trial, one line per controller."""
-    from hfuzzy_nav.tools.plots import pyplot, save_figure
+    from hfuzzy_nav.reports.plots import pyplot, save_figure
     plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.5))
     for c in result['controllers']:
@@ -247,7 +247,7 @@ def tuned_command(out_dir='bench', trials=DEFAULT_TRIALS, seed=0, batch=tuning.D
                   per_task=tuning.DEFAULT_PER_TASK):
     """`hfuzzy-nav bench tuned`: OUT/tuned.md, tuned.json, tuned_convergence.png, and the
     tuned presets in OUT/tuned/."""
-    from hfuzzy_nav.tools.result_files import write_json, write_text
+    from hfuzzy_nav.reports.result_files import write_json, write_text
     say = lambda text: print(text, file=sys.stderr, flush=True)   # noqa: E731
     result = tuned_comparison(trials, seed, batch, workers, scheduler, draws, say, per_task)
     out = Path(out_dir)

@@ -8,12 +8,12 @@ import yaml
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from hfuzzy_nav.tools.bag import BagReader, warn_stderr
+from hfuzzy_nav.bags.bag import BagReader, warn_stderr
 from hfuzzy_nav.core.errors import HfuzzyError
 from hfuzzy_nav.ros.conversions import s_to_stamp
 from hfuzzy_nav.ros.common import message_class
 from hfuzzy_nav.ros.qos import CLOCK_QOS
-from hfuzzy_nav.tools.bag_qos import dict_to_profile
+from hfuzzy_nav.ros.bag_qos import dict_to_profile
 
 CLOCK_PERIOD_S = 0.01
 

@@ -9,8 +9,8 @@ from rclpy.clock import Clock, ClockType
 from hfuzzy_nav.ros.common import HfuzzyNode, message_class, run
 from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.parameters import StartupError, refuse_unknown_overrides
-from hfuzzy_nav.tools.bag import BagError, BagWriter
-from hfuzzy_nav.tools.bag_qos import profile_to_dict, request_for_offers
+from hfuzzy_nav.bags.bag import BagError, BagWriter
+from hfuzzy_nav.ros.bag_qos import profile_to_dict, request_for_offers
 
 
 class RecorderNode(HfuzzyNode):

@@ -2,7 +2,7 @@
 kernels loaded by one tiny run, so that every worker it forks starts with
 them instead of loading them itself (about 0.35 s each, measured). A
 warm-up that fails only costs that time: the workers load them then."""
-from hfuzzy_nav.tools.batch_sim import warm_kernels
+from hfuzzy_nav.sim.batch_sim import warm_kernels
 
 try:
     warm_kernels()

@@ -19,7 +19,7 @@ from hfuzzy_nav.core.batch_control import (BatchDeadReckoning, RefSample, make_b
                                            make_batch_velocity_controller, structure_key)
 from hfuzzy_nav.core.reference import PathReference, SampledReference
 from hfuzzy_nav.core.batch_metrics import tracking_metrics_batch
-from hfuzzy_nav.tools.simulate import RunInputs
+from hfuzzy_nav.sim.simulate import RunInputs
 from sim_plant.batch_dynamics import BatchPlant
 from sim_plant import batch_dynamics_kernel as plant_kernels
 from sim_plant.batch_encoders import BatchEncoders
@@ -141,7 +141,7 @@ def simulate_batch(cases, max_lanes=MAX_LANES, workers=1):
         # its children start with them. With a job per process, this one runs the first.
         import multiprocessing
         context = multiprocessing.get_context('forkserver')
-        context.set_forkserver_preload(['hfuzzy_nav.tools.batch_sim_worker'])
+        context.set_forkserver_preload(['hfuzzy_nav.sim.batch_sim_worker'])
         if len(jobs) <= workers:
             with context.Pool(len(jobs) - 1) as pool:
                 rest = pool.map_async(run_lanes, jobs[1:], chunksize=1)
@@ -247,7 +247,7 @@ def warm_kernels():
     import dataclasses
     from hfuzzy_nav.core.presets import load_preset
     from hfuzzy_nav.core.scenarios import load_scenario
-    from sim_plant.robot import load_robot
+    from hfuzzy_nav.core.robot import load_robot
     sc = load_scenario('s_curve')
     sc = dataclasses.replace(sc, duration_s=0.05)
     robot = load_robot()

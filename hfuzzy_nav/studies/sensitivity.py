@@ -18,8 +18,8 @@ import numpy as np
 
 from hfuzzy_nav.core.metrics import SETTLING_BAND_M, tracking_metrics
 from hfuzzy_nav.core.presets import load_preset
-from hfuzzy_nav.tools.bench import Progress
-from hfuzzy_nav.tools.simulate import load_run_inputs, simulate
+from hfuzzy_nav.studies.bench import Progress
+from hfuzzy_nav.sim.simulate import load_run_inputs, simulate
 
 FACTORS = {'-20 %': 0.8, '+20 %': 1.2}
 BAND_KEY = 'metric.settling_band_m'    # not a --set key: the metric's parameter
@@ -144,7 +144,7 @@ def _change(value, base):
 
 def sensitivity(controller='paper', choices=CHOICES, figures=FIGURES, progress=True):
     """The base run and each choice at each factor: a JSON-ready mapping."""
-    from sim_plant.robot import load_robot_dict
+    from hfuzzy_nav.core.robot import load_robot_dict
     t0 = time.perf_counter()
     values = load_preset(controller).values
     robot, _ = load_robot_dict()
@@ -269,7 +269,7 @@ def sensitivity_markdown(result):
 
 def tornado_plot(result, path):
     """One panel per figure: the change (%) at each factor of each choice, largest on top."""
-    from hfuzzy_nav.tools.plots import pyplot, save_figure
+    from hfuzzy_nav.reports.plots import pyplot, save_figure
     plt = pyplot()
     figs, choices = result['figures'], result['choices']
     ncols = min(4, len(figs))
@@ -301,7 +301,7 @@ def tornado_plot(result, path):
 def publish(name, result, markdown, plot, out_dir, json_path=None):
     """Print the tables; write OUT/NAME.md, the JSON (OUT/NAME.json or json_path) and
     OUT/NAME.png (plot(result, path))."""
-    from hfuzzy_nav.tools.result_files import write_json, write_text
+    from hfuzzy_nav.reports.result_files import write_json, write_text
     print(markdown)
     out = Path(out_dir)
     paths = [out / f'{name}.md', Path(json_path or out / f'{name}.json')]

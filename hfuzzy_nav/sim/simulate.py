@@ -16,7 +16,7 @@ from hfuzzy_nav.core.reference import SampledReference
 from hfuzzy_nav.core.scenarios import load_scenario
 from sim_plant.dynamics import DiffDrivePlant, PlantState
 from sim_plant.encoders import Encoders
-from sim_plant.robot import load_robot
+from hfuzzy_nav.core.robot import load_robot
 
 LOG_COLUMNS = ('t_s', 'x_m', 'y_m', 'theta_rad', 'v_mps', 'w_radps', 'ref_x_m', 'ref_y_m',
                'ref_theta_rad', 'ref_v_mps', 'ref_w_radps', 'v_cmd_mps', 'w_cmd_radps',
@@ -134,7 +134,7 @@ def simulate(inputs):
 def report_run(inputs, result, json_path=None, csv_path=None):
     """Print the metrics table; write the metrics (JSON) and the time series (CSV)."""
     from hfuzzy_nav.core.metrics import format_table
-    from hfuzzy_nav.tools.result_files import write_csv, write_json
+    from hfuzzy_nav.reports.result_files import write_csv, write_json
     scenario, preset = inputs.scenario, inputs.preset
     print(format_table(result.metrics, f'{scenario.name} with the {preset.name} controller '
                                        f'({scenario.mode} mode)'))

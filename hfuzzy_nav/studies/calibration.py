@@ -15,9 +15,9 @@ import math
 from hfuzzy_nav.core.config import config_dir
 from hfuzzy_nav.core.presets import load_preset, load_preset_dict, preset_path
 from hfuzzy_nav.core.scenarios import load_scenario
-from hfuzzy_nav.tools.result_files import write_json, write_text
-from hfuzzy_nav.tools.simulate import run_closed_loop
-from sim_plant.robot import load_robot
+from hfuzzy_nav.reports.result_files import write_json, write_text
+from hfuzzy_nav.sim.simulate import run_closed_loop
+from hfuzzy_nav.core.robot import load_robot
 
 BASE_PRESET = 'paper'
 FITTED_PRESET = 'paper_fitted'
@@ -85,7 +85,7 @@ def preset_text(result):
     b = result['best']
     lines = [
         '# Preset "paper_fitted": written by `hfuzzy-nav bench calibrate --write-preset`',
-        '# (hfuzzy_nav/tools/calibration.py); do not edit by hand. The principled',
+        '# (hfuzzy_nav/studies/calibration.py); do not edit by hand. The principled',
         f'# `{result["base"]}` preset with three open choices fitted to Fig. 8 alone (S-curve:',
         f'# max position error {TARGET_POSITION_ERROR_M} m, max orientation error <= '
         f'{TARGET_ORIENTATION_BOUND_RAD} rad) on a fixed grid;',

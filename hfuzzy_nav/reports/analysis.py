@@ -4,7 +4,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hfuzzy_nav.tools.bag import BagError, BagReader, decode, warn_stderr
+from hfuzzy_nav.bags.bag import BagError, BagReader, decode, warn_stderr
 from hfuzzy_nav.core.metrics import tracking_metrics
 from hfuzzy_nav.core.reference import SampledReference
 from hfuzzy_nav.ros.conversions import path_to_reference, quaternion_to_yaw
@@ -108,13 +108,13 @@ def analyze(bag, end_s=None, strict=False):
 def analyze_command(bag, json_path=None, plots_dir=None, strict=False):
     """`hfuzzy-nav analyze`: print the metrics, write JSON and the plots."""
     from hfuzzy_nav.core.metrics import format_table
-    from hfuzzy_nav.tools.result_files import write_json
+    from hfuzzy_nav.reports.result_files import write_json
     metrics, run = analyze(bag, strict=strict)
     print(format_table(metrics, f'{bag}: {run.truth_topic} against the reference path'))
     if json_path:
         write_json(json_path, dict(metrics, bag=str(bag), truth_topic=run.truth_topic))
         print(f'metrics: {json_path}')
     if plots_dir:
-        from hfuzzy_nav.tools.plots import run_figures
+        from hfuzzy_nav.reports.plots import run_figures
         for path in run_figures(run, plots_dir, title=str(bag).rstrip('/').split('/')[-1]):
             print(f'plot: {path}')

@@ -19,8 +19,8 @@ from pathlib import Path
 import numpy as np
 
 from hfuzzy_nav.core.presets import load_preset
-from hfuzzy_nav.tools.bench import case_means, control_matrix
-from hfuzzy_nav.tools.sensitivity import assignments, fmt_value, publish
+from hfuzzy_nav.studies.bench import case_means, control_matrix
+from hfuzzy_nav.studies.sensitivity import assignments, fmt_value, publish
 
 GROUPS = (('integral gains', re.compile(r'velocity_loops\.(linear|angular)\.integral_gain_')),)
 IGNORED = ('description',)     # what a preset says it is, not what it does
@@ -147,7 +147,7 @@ def ablation_markdown(result):
 
 def ablation_plot(result, path):
     """Left: each addition added alone to paper; right: removed alone from enhanced."""
-    from hfuzzy_nav.tools.plots import pyplot, save_figure
+    from hfuzzy_nav.reports.plots import pyplot, save_figure
     plt = pyplot()
     w = worth(result)
     cases = result['cases']

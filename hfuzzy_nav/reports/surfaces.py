@@ -38,7 +38,7 @@ def write_grid_csv(path, xname, x, yname, y, columns):
 def write_surfaces(preset, out_dir):
     """CSV grids and heat-map PNGs of every surface; returns the paths written."""
     from pathlib import Path
-    from hfuzzy_nav.tools.plots import heatmap
+    from hfuzzy_nav.reports.plots import heatmap
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     name = preset.name

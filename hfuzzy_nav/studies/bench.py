@@ -14,7 +14,7 @@ import numpy as np
 
 from hfuzzy_nav.core.presets import BUILTIN_PRESETS, load_preset
 from hfuzzy_nav.core.scenarios import builtin_scenarios, load_scenario
-from hfuzzy_nav.tools.simulate import run_closed_loop
+from hfuzzy_nav.sim.simulate import run_closed_loop
 
 CONTROLLERS = BUILTIN_PRESETS   # paper, paper_fitted, enhanced, kanayama, pure_pursuit
 
@@ -56,7 +56,7 @@ class Progress:
 def control_matrix(controllers=CONTROLLERS, scenarios=None, progress=True, start_offset=None):
     """[{controller, scenario, case, metrics}] for every combination. start_offset
     (dx_m, dy_m, dtheta_rad) moves every scenario's start (rounding sensitivity)."""
-    from sim_plant.robot import load_robot, load_robot_dict
+    from hfuzzy_nav.core.robot import load_robot, load_robot_dict
     from hfuzzy_nav.core.config import deep_merge
     base, _ = load_robot_dict()
     model = load_robot()     # what the controllers read; the cases perturb only the plant
@@ -119,7 +119,7 @@ def matrix_markdown(rows, cases, controllers=CONTROLLERS):
 
 
 def matrix_plot(rows, cases, path, controllers=CONTROLLERS):
-    from hfuzzy_nav.tools.plots import pyplot, save_figure
+    from hfuzzy_nav.reports.plots import pyplot, save_figure
     plt = pyplot()
     means = case_means(rows, cases, controllers)
     fig, ax = plt.subplots(figsize=(11, 5))
@@ -228,7 +228,7 @@ def fuzzy_figures(n_scalar=20000, n_batch=100_000, n_simpful=300):
 
 def plant_figures(n=20000):
     from sim_plant.dynamics import DiffDrivePlant
-    from sim_plant.robot import load_robot
+    from hfuzzy_nav.core.robot import load_robot
     plant = DiffDrivePlant(load_robot())
     step = plant.step
 
@@ -239,7 +239,7 @@ def plant_figures(n=20000):
 
 
 def real_time_factors():
-    from sim_plant.robot import load_robot
+    from hfuzzy_nav.core.robot import load_robot
     preset = load_preset('paper')
     out = {}
     for name in builtin_scenarios():
@@ -257,8 +257,8 @@ def batch_cases(n, scenario='s_curve', controller='paper'):
     """n lanes of one scenario and preset, each on a plant of its own: payload
     0 to 50 kg and Coulomb friction 0.5 to 1.0 N m spread over the lanes."""
     import dataclasses
-    from sim_plant.robot import load_robot
-    from hfuzzy_nav.tools.simulate import RunInputs
+    from hfuzzy_nav.core.robot import load_robot
+    from hfuzzy_nav.sim.simulate import RunInputs
     sc = load_scenario(scenario)
     preset = load_preset(controller)
     robot = load_robot()
@@ -272,7 +272,7 @@ def batch_figures(lane_counts=BATCH_LANES, workers=2):
     """Aggregate simulated seconds per wall second of simulate_batch (the
     whole call: building the plants, the loop, the metrics), on `workers`
     processes and on one, against the scalar loop on the same case."""
-    from hfuzzy_nav.tools.batch_sim import simulate_batch
+    from hfuzzy_nav.sim.batch_sim import simulate_batch
     out = {'batch_sim_real_time_factor': {}, 'batch_sim_real_time_factor_1_process': {},
            'batch_sim_workers': workers}
     for n in lane_counts:
@@ -290,7 +290,7 @@ def batch_figures(lane_counts=BATCH_LANES, workers=2):
 
 
 def graph_figures(duration_s=60.0, log_dir=None):
-    from hfuzzy_nav.tools.launcher import Launch
+    from hfuzzy_nav.launching.launcher import Launch
     launch = Launch('s_curve', duration_s=duration_s, log_dir=log_dir, progress=lambda m: None)
     result = launch.run()
     st = result['plant']
@@ -308,12 +308,12 @@ def recorder_figures(rate_hz=2000.0, seconds=5.0, work_dir=None):
     import tempfile
     import rclpy
     from sensor_msgs.msg import JointState
-    from hfuzzy_nav.tools.bag import BagReader
+    from hfuzzy_nav.bags.bag import BagReader
     from hfuzzy_nav.ros.qos import CONTROL_QOS
     work = Path(work_dir or tempfile.mkdtemp(prefix='hfuzzy_bench_'))
     bag = work / 'recorder_bench'
     log = open(work / 'recorder.log', 'wb')
-    proc = subprocess.Popen([sys.executable, '-m', 'hfuzzy_nav.tools.recorder', '--ros-args',
+    proc = subprocess.Popen([sys.executable, '-m', 'hfuzzy_nav.ros.recorder', '--ros-args',
                              '-p', f'output:={bag}', '-p', 'topics:=[bench_stream]'],
                             stdout=log, stderr=subprocess.STDOUT, env=dict(os.environ))
     context = rclpy.Context()
@@ -447,7 +447,7 @@ def compute_command(out_dir, json_path=None, graph=True, graph_duration_s=60.0,
                     batch_lanes=BATCH_LANES):
     """`hfuzzy-nav bench compute`: the figures, printed and written as .json and .txt."""
     from hfuzzy_nav.core.errors import HfuzzyError
-    from hfuzzy_nav.tools.result_files import write_json
+    from hfuzzy_nav.reports.result_files import write_json
     if not 1.0 <= graph_duration_s <= 3600.0:
         raise HfuzzyError(f'--graph-duration: must be in [1, 3600] s, got {graph_duration_s}')
     if not all(1 <= n <= 100_000 for n in batch_lanes):
@@ -464,8 +464,8 @@ def compute_command(out_dir, json_path=None, graph=True, graph_duration_s=60.0,
 def faults_command(out_dir):
     """`hfuzzy-nav bench faults`: the fault campaign, printed and written as .md and .json."""
     import os
-    from hfuzzy_nav.tools.faults import format_rows, run_campaign
-    from hfuzzy_nav.tools.result_files import write_json, write_text
+    from hfuzzy_nav.studies.faults import format_rows, run_campaign
+    from hfuzzy_nav.reports.result_files import write_json, write_text
     # Hostile messages go out: on a domain of this run's own, and this machine only.
     os.environ['ROS_DOMAIN_ID'] = str(100 + os.getpid() % 100)
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'

@@ -1,0 +1,161 @@
+"""The fault campaign's observer node: records the graph's outputs (wall time
+of arrival), counts any that are not finite or out of range, and injects
+marked hostile inputs on demand (hfuzzy_nav/studies/faults.py drives it)."""
+import math
+import threading
+import time
+
+from geometry_msgs.msg import PoseWithCovarianceStamped, Twist
+from nav_msgs.msg import Odometry
+from nav_msgs.msg import Path as PathMsg
+from sensor_msgs.msg import JointState
+from std_msgs.msg import Float64MultiArray, MultiArrayDimension
+
+from hfuzzy_nav.core.reference import PathReference, SampledReference, SegmentPath, TrapezoidSpeed, line
+from hfuzzy_nav.ros import graph
+from hfuzzy_nav.ros.common import GuardedNode
+from hfuzzy_nav.ros.conversions import odometry_msg, reference_to_path, s_to_stamp, stamp_to_s
+from hfuzzy_nav.ros.qos import CONTROL_QOS, LATCHED_QOS
+
+MARK = 'fault_injection'
+ODOM_TRUTH_M = 0.5        # odometry further than this from the ground truth is wrong
+LIMITS = {p.name: p.default for p in graph.COMMAND_LIMITS}
+ZERO_HOLD_S = 0.2         # 0 V must hold this long to count as stopped
+
+
+class Watch(GuardedNode):
+    """Records the graph's outputs (wall time of arrival), counts any that are
+    not finite or out of range, and injects marked hostile inputs on demand."""
+
+    def __init__(self, context, supply_V):
+        super().__init__('fault_watch', context=context)
+        self.supply_V = supply_V
+        self.lock = threading.Lock()
+        self.truth, self.applied, self.commanded = [], [], []
+        self.bad, self.seen = {}, {}
+        self.injecting = False
+        self.injected = 0
+        sub = self.create_subscription
+        sub(Odometry, 'ground_truth/odom', self.on_truth, CONTROL_QOS)
+        sub(Float64MultiArray, 'wheel_voltages_applied', self.on_applied, CONTROL_QOS)
+        sub(Float64MultiArray, 'wheel_voltages', self.on_commanded, CONTROL_QOS)
+        sub(Twist, 'cmd_vel', self.on_cmd, CONTROL_QOS)
+        sub(Odometry, 'odom', self.on_odom, CONTROL_QOS)
+        pub = self.create_publisher
+        self.pubs = {'cmd_vel': pub(Twist, 'cmd_vel', CONTROL_QOS),
+                     'joint_states': pub(JointState, 'joint_states', CONTROL_QOS),
+                     'wheel_voltages': pub(Float64MultiArray, 'wheel_voltages', CONTROL_QOS),
+                     'odom': pub(Odometry, 'odom', CONTROL_QOS),
+                     'pose_correction': pub(PoseWithCovarianceStamped, 'pose_correction',
+                                            CONTROL_QOS),
+                     'reference_path': pub(PathMsg, 'reference_path', LATCHED_QOS)}
+        self.last_joints = None
+        self.create_subscription(JointState, 'joint_states', self.on_joints, CONTROL_QOS)
+        self.create_timer(0.05, self.inject)
+
+    def count(self, topic, ok):
+        self.seen[topic] = self.seen.get(topic, 0) + 1
+        if not ok:
+            self.bad[topic] = self.bad.get(topic, 0) + 1
+
+    def volts_ok(self, data):
+        return len(data) == 2 and all(-self.supply_V <= v <= self.supply_V for v in data)
+
+    def on_truth(self, msg):
+        p, v = msg.pose.pose.position, msg.twist.twist.linear.x
+        with self.lock:
+            self.truth.append((time.monotonic(), p.x, p.y, v))
+
+    def on_applied(self, msg):
+        self.count('wheel_voltages_applied', self.volts_ok(msg.data))
+        with self.lock:
+            self.applied.append((time.monotonic(), *msg.data))
+
+    def on_commanded(self, msg):
+        if msg.layout.dim and msg.layout.dim[0].label == MARK:
+            return
+        self.count('wheel_voltages', self.volts_ok(msg.data))
+        with self.lock:
+            self.commanded.append((time.monotonic(), *msg.data))
+
+    def on_cmd(self, msg):
+        if msg.linear.y == 1.0:   # the mark of an injected command
+            return
+        self.count('cmd_vel', -LIMITS['max_speed_mps'] <= msg.linear.x <= LIMITS['max_speed_mps']
+                   and -LIMITS['max_rate_radps'] <= msg.angular.z <= LIMITS['max_rate_radps'])
+
+    def on_odom(self, msg):
+        """Odometry must stay finite and near the ground truth (a glitch let through
+        would put it metres or kilometres off)."""
+        if msg.child_frame_id == MARK:
+            return
+        p = msg.pose.pose.position
+        with self.lock:
+            truth = self.truth[-1] if self.truth else None
+        near = truth is None or math.hypot(p.x - truth[1], p.y - truth[2]) <= ODOM_TRUTH_M
+        self.count('odom', near and math.isfinite(msg.twist.twist.linear.x))
+
+    def on_joints(self, msg):
+        if MARK not in msg.name:
+            self.last_joints = msg
+
+    def inject(self):
+        """One round of hostile messages on every input (20 Hz while injecting)."""
+        if not self.injecting or self.last_joints is None:
+            return
+        k = self.injected = self.injected + 1
+        real = self.last_joints
+        cmd = Twist()
+        cmd.linear.x, cmd.linear.y = (1e308, float('nan'))[k % 2], 1.0
+        self.pubs['cmd_vel'].publish(cmd)
+        js = JointState(name=[*real.name, MARK])
+        t = stamp_to_s(real.header.stamp)
+        js.header.stamp = s_to_stamp(t + 0.005)   # between two real readings: judged on its step
+        if k % 2:   # an encoder glitch: a 1e6 rad jump on one wheel
+            js.position = [real.position[0] + 1e6, real.position[1], 0.0]
+            js.velocity = [1e8, real.velocity[1] if len(real.velocity) > 1 else 0.0, 0.0]
+        else:       # a reading stamped 1000 s in the future
+            js.header.stamp = s_to_stamp(t + 1000.0)
+            js.position = [real.position[0], real.position[1], 0.0]
+        self.pubs['joint_states'].publish(js)
+        bad_v = Float64MultiArray(data=[float('nan'), 1e308])
+        bad_v.layout.dim = [MultiArrayDimension(label=MARK, size=2, stride=2)]
+        self.pubs['wheel_voltages'].publish(bad_v)
+        odom = odometry_msg(real.header.stamp, 'odom', MARK, float('nan'), 0.0, 0.0, 0.0, 0.0,
+                            [0.0] * 6, [0.0] * 6)
+        self.pubs['odom'].publish(odom)
+        self.pubs['odom'].publish(odometry_msg(real.header.stamp, 'elsewhere', MARK, 50.0, 50.0,
+                                               0.0, 0.0, 0.0, [0.0] * 6, [0.0] * 6))
+        corr = PoseWithCovarianceStamped()
+        corr.pose.pose.position.x = float('inf')
+        self.pubs['pose_correction'].publish(corr)
+        if k % 20 == 0:   # paths the steering must refuse: another frame, a single pose
+            ref = PathReference(SegmentPath([line(5.0)]), TrapezoidSpeed(5.0, 0.5, 0.5))
+            elsewhere = reference_to_path(SampledReference.from_reference(ref, 0.1), t, 'map')
+            self.pubs['reference_path'].publish(elsewhere)
+            single = reference_to_path(SampledReference.from_reference(ref, 0.1), t)
+            single.poses = single.poses[:1]
+            self.pubs['reference_path'].publish(single)
+
+    def speed(self):
+        with self.lock:
+            return abs(self.truth[-1][3]) if self.truth else 0.0
+
+    def distance_since(self, t0):
+        with self.lock:
+            pts = [(x, y) for t, x, y, _ in self.truth if t >= t0]
+        return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(pts, pts[1:]))
+
+    def zero_since(self, t0, series):
+        """Wall seconds from t0 to the first sample of `series` from which 0 V holds to the end."""
+        with self.lock:
+            rows = [r for r in getattr(self, series) if r[0] >= t0]
+        first = None
+        for t, left_V, right_V in rows:
+            if left_V == 0.0 and right_V == 0.0:
+                first = t if first is None else first
+            else:
+                first = None
+        if first is None or rows[-1][0] - first < ZERO_HOLD_S:
+            return None
+        return first - t0
