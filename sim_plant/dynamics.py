@@ -22,10 +22,12 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
+from hfuzzy_nav.core.formula import formula
+
 GRAVITY_MPS2 = 9.80665
 
 
-@dataclass
+@dataclass(slots=True)
 class PlantState:
     t_s: float = 0.0
     x_m: float = 0.0
@@ -125,6 +127,116 @@ def discretise(a, bm, step_s):
     return e[..., :n, :n], e[..., :n, n:n + m], e[..., :n, n + m:]
 
 
+@formula
+def nonlinear_inputs(v, w, theta, t, half_track_m, rho_l, rho_r, beta, mcd, coulomb_Nm,
+                     coulomb_eps_radps, slope_force_N, slope_torque_Nm, downhill_rad,
+                     disturbance_force_N, disturbance_torque_Nm, disturbance_omega_radps):
+    """(F_n, T_n), the inputs of eqs 13-16 outside their linear part: the m_c d
+    terms of Cbar, Coulomb friction at each wheel (smoothed by tanh over
+    coulomb_eps_radps), the slope and a sinusoidal disturbance."""
+    force = mcd * w * w
+    torque = -mcd * w * v
+    if coulomb_Nm != 0.0:
+        b = half_track_m
+        cl = coulomb_Nm * math.tanh(rho_l * (v - b * w) / coulomb_eps_radps)
+        cr = coulomb_Nm * math.tanh(rho_r * (v + b * w) / coulomb_eps_radps)
+        force -= beta * (cl + cr)
+        torque -= beta * b * (cr - cl)
+    if slope_force_N != 0.0:
+        rel = downhill_rad - theta
+        force += slope_force_N * math.cos(rel)
+        torque += slope_torque_Nm * math.sin(rel)
+    if disturbance_force_N != 0.0 or disturbance_torque_Nm != 0.0:
+        phase = disturbance_omega_radps * t
+        force += disturbance_force_N * math.sin(phase)
+        torque += disturbance_torque_Nm * math.sin(phase + 1.0)
+    return force, torque
+
+
+@formula
+def plant_step(c, t, x, y, th, v, w, il, ir, lw, rw, left_V, right_V, left_end_V, right_end_V,
+               ramp):
+    """One plant step of eqs 13-18: the linear part exactly, z1 = Phi z0 + G0 q0
+    (+ G1 (q1 - q0) for the voltage ramped to the end voltages when `ramp`), the
+    nonlinear inputs by a predictor-corrector pass (taken linear between the
+    start and the predicted end), the position along the step's arc and the
+    wheel angles from the distance and turn. c: the coefficients of
+    plant_coefficients(). Returns the new (t, x, y, theta, v, w, i_l, i_r,
+    left wheel angle, right wheel angle)."""
+    (p00, p01, p02, p03, p05, p10, p11, p12, p13, p15, p20, p21, p22, p23, p25,
+     p30, p31, p32, p33, p35, p40, p41, p42, p43, p45, p50, p51, p52, p53, p55,
+     g00, g01, g02, g03, g10, g11, g12, g13, g20, g21, g22, g23,
+     g30, g31, g32, g33, g40, g41, g42, g43, g50, g51, g52, g53,
+     h00, h01, h02, h03, h10, h11, h12, h13, h20, h21, h22, h23,
+     h30, h31, h32, h33, h40, h41, h42, h43, h50, h51, h52, h53,
+     b, rho_l, rho_r, beta, mcd, coulomb, eps, slope_f, slope_t, downhill,
+     dist_f, dist_t, omega, supply, h) = c
+    ul = -supply if left_V < -supply else supply if left_V > supply else left_V
+    ur = -supply if right_V < -supply else supply if right_V > supply else right_V
+    f0, t0 = nonlinear_inputs(v, w, th, t, b, rho_l, rho_r, beta, mcd, coulomb, eps, slope_f,
+                              slope_t, downhill, dist_f, dist_t, omega)
+    v1 = p00 * v + p01 * w + p02 * il + p03 * ir + p05 * th + g00 * ul + g01 * ur + g02 * f0 + g03 * t0
+    w1 = p10 * v + p11 * w + p12 * il + p13 * ir + p15 * th + g10 * ul + g11 * ur + g12 * f0 + g13 * t0
+    il1 = p20 * v + p21 * w + p22 * il + p23 * ir + p25 * th + g20 * ul + g21 * ur + g22 * f0 + g23 * t0
+    ir1 = p30 * v + p31 * w + p32 * il + p33 * ir + p35 * th + g30 * ul + g31 * ur + g32 * f0 + g33 * t0
+    ds = p40 * v + p41 * w + p42 * il + p43 * ir + p45 * th + g40 * ul + g41 * ur + g42 * f0 + g43 * t0
+    th1 = p50 * v + p51 * w + p52 * il + p53 * ir + p55 * th + g50 * ul + g51 * ur + g52 * f0 + g53 * t0
+    if ramp:
+        le, re = left_end_V, right_end_V
+        dl = (-supply if le < -supply else supply if le > supply else le) - ul
+        dr = (-supply if re < -supply else supply if re > supply else re) - ur
+        v1 += h00 * dl + h01 * dr
+        w1 += h10 * dl + h11 * dr
+        il1 += h20 * dl + h21 * dr
+        ir1 += h30 * dl + h31 * dr
+        ds += h40 * dl + h41 * dr
+        th1 += h50 * dl + h51 * dr
+    f1, t1 = nonlinear_inputs(v1, w1, th1, t + h, b, rho_l, rho_r, beta, mcd, coulomb, eps,
+                              slope_f, slope_t, downhill, dist_f, dist_t, omega)
+    df, dt = f1 - f0, t1 - t0
+    v1 += h02 * df + h03 * dt
+    w1 += h12 * df + h13 * dt
+    il1 += h22 * df + h23 * dt
+    ir1 += h32 * df + h33 * dt
+    ds += h42 * df + h43 * dt
+    th1 += h52 * df + h53 * dt
+    dth = th1 - th
+    half = 0.5 * dth
+    chord = math.sin(half) / half if abs(half) > 1e-9 else 1.0
+    heading = th + half
+    x += ds * chord * math.cos(heading)
+    y += ds * chord * math.sin(heading)
+    lw += rho_l * (ds - b * dth)
+    rw += rho_r * (ds + b * dth)
+    return t + h, x, y, th1, v1, w1, il1, ir1, lw, rw
+
+
+PLANT_COEFFICIENTS = 93    # the length of plant_coefficients()
+
+
+def plant_coefficients(robot):
+    """The numbers plant_step reads for `robot`, as a tuple: the used entries of
+    Phi (column 4, the distance, feeds nothing back), Gamma0, Gamma1, then the
+    nonlinear inputs' constants, the supply and the step."""
+    a, bm = continuous_model(robot)
+    phi, g0, g1 = discretise(a, bm, robot.plant_step_s)
+    r, b = robot.wheel_radius_m, robot.half_track_m
+    mcd = robot.carried_mass_kg * robot.com_offset_m
+    constants = (b, 1.0 / (r * (1.0 - robot.left_slip_ratio)),
+                 1.0 / (r * (1.0 - robot.right_slip_ratio)), robot.bbar_factor / r, mcd,
+                 robot.coulomb_friction_Nm, robot.coulomb_smoothing_radps,
+                 robot.total_mass_kg * GRAVITY_MPS2 * math.sin(robot.slope_rad),
+                 mcd * GRAVITY_MPS2 * math.sin(robot.slope_rad),
+                 robot.slope_downhill_direction_rad, robot.disturbance_force_N,
+                 robot.disturbance_torque_Nm, 2.0 * math.pi * robot.disturbance_frequency_hz,
+                 robot.supply_voltage_V, robot.plant_step_s)
+    out = tuple(float(phi[i, j]) for i in range(6) for j in (0, 1, 2, 3, 5)) \
+        + tuple(float(v) for v in g0.ravel()) + tuple(float(v) for v in g1.ravel()) \
+        + tuple(float(v) for v in constants)
+    assert len(out) == PLANT_COEFFICIENTS
+    return out
+
+
 class DiffDrivePlant:
     """The robot: voltages in, pose, velocities, currents and wheel angles out."""
 
@@ -132,28 +244,11 @@ class DiffDrivePlant:
         self.robot = robot
         self.state = state or PlantState()
         self.step_s = robot.plant_step_s
-        a, bm = continuous_model(robot)
-        self._a, self._bm = a, bm
-        phi, g0, g1 = discretise(a, bm, self.step_s)
-        self._phi = [tuple(map(float, row)) for row in phi]
-        self._g0 = [tuple(map(float, row)) for row in g0]
-        self._g1 = [tuple(map(float, row)) for row in g1]
-        r, b = robot.wheel_radius_m, robot.half_track_m
-        self._b = b
-        self._rho_l = 1.0 / (r * (1.0 - robot.left_slip_ratio))
-        self._rho_r = 1.0 / (r * (1.0 - robot.right_slip_ratio))
-        self._beta = robot.bbar_factor / r
-        self._mcd = robot.carried_mass_kg * robot.com_offset_m
-        self._coulomb = robot.coulomb_friction_Nm
-        self._coulomb_eps = robot.coulomb_smoothing_radps
-        self._slope_force = robot.total_mass_kg * GRAVITY_MPS2 * math.sin(robot.slope_rad)
-        self._slope_torque = self._mcd * GRAVITY_MPS2 * math.sin(robot.slope_rad)
-        self._downhill = robot.slope_downhill_direction_rad
-        self._dist_f = robot.disturbance_force_N
-        self._dist_t = robot.disturbance_torque_Nm
-        self._dist_omega = 2.0 * math.pi * robot.disturbance_frequency_hz
+        self._a, self._bm = continuous_model(robot)
+        self.coefficients = plant_coefficients(robot)
+        self._nonlinear = self.coefficients[78:91]    # nonlinear_inputs' constants
+        self._b, self._rho_l, self._rho_r = self.coefficients[78:81]
         self.supply_V = robot.supply_voltage_V
-        self._step = self._build_step()
 
     def saturate(self, volts):
         s = self.supply_V
@@ -161,91 +256,20 @@ class DiffDrivePlant:
 
     def nonlinear_inputs(self, v, w, theta, t):
         """(F_n, T_n): the Cbar terms, Coulomb friction, slope and disturbance."""
-        force = self._mcd * w * w
-        torque = -self._mcd * w * v
-        if self._coulomb:
-            b = self._b
-            cl = self._coulomb * math.tanh(self._rho_l * (v - b * w) / self._coulomb_eps)
-            cr = self._coulomb * math.tanh(self._rho_r * (v + b * w) / self._coulomb_eps)
-            force -= self._beta * (cl + cr)
-            torque -= self._beta * b * (cr - cl)
-        if self._slope_force:
-            rel = self._downhill - theta
-            force += self._slope_force * math.cos(rel)
-            torque += self._slope_torque * math.sin(rel)
-        if self._dist_f or self._dist_t:
-            phase = self._dist_omega * t
-            force += self._dist_f * math.sin(phase)
-            torque += self._dist_t * math.sin(phase + 1.0)
-        return force, torque
+        return nonlinear_inputs(v, w, theta, t, *self._nonlinear)
 
     def step(self, left_V, right_V, left_end_V=None, right_end_V=None):
         """Advance one plant step with the voltages (saturated to the supply);
         with end voltages given, the voltage ramps linearly over the step."""
-        return self._step(left_V, right_V, left_end_V, right_end_V)
-
-    def _build_step(self):
-        """The step as a closure over its coefficients: plain-float arithmetic with
-        every matrix entry a local, about 2 us per step in CPython."""
-        (p00, p01, p02, p03, _, p05), (p10, p11, p12, p13, _, p15), \
-            (p20, p21, p22, p23, _, p25), (p30, p31, p32, p33, _, p35), \
-            (p40, p41, p42, p43, _, p45), (p50, p51, p52, p53, _, p55) = self._phi
-        (g00, g01, g02, g03), (g10, g11, g12, g13), (g20, g21, g22, g23), \
-            (g30, g31, g32, g33), (g40, g41, g42, g43), (g50, g51, g52, g53) = self._g0
-        (h00, h01, h02, h03), (h10, h11, h12, h13), (h20, h21, h22, h23), \
-            (h30, h31, h32, h33), (h40, h41, h42, h43), (h50, h51, h52, h53) = self._g1
-        nonlinear = self.nonlinear_inputs
-        supply = self.supply_V
-        h = self.step_s
-        b, rho_l, rho_r = self._b, self._rho_l, self._rho_r
-        sin, cos = math.sin, math.cos
         st = self.state
-
-        def step(left_V, right_V, left_end_V=None, right_end_V=None):
-            ul = -supply if left_V < -supply else supply if left_V > supply else left_V
-            ur = -supply if right_V < -supply else supply if right_V > supply else right_V
-            v, w, il, ir, th = st.v_mps, st.w_radps, st.left_A, st.right_A, st.theta_rad
-            f0, t0 = nonlinear(v, w, th, st.t_s)
-            v1 = p00 * v + p01 * w + p02 * il + p03 * ir + p05 * th + g00 * ul + g01 * ur + g02 * f0 + g03 * t0
-            w1 = p10 * v + p11 * w + p12 * il + p13 * ir + p15 * th + g10 * ul + g11 * ur + g12 * f0 + g13 * t0
-            il1 = p20 * v + p21 * w + p22 * il + p23 * ir + p25 * th + g20 * ul + g21 * ur + g22 * f0 + g23 * t0
-            ir1 = p30 * v + p31 * w + p32 * il + p33 * ir + p35 * th + g30 * ul + g31 * ur + g32 * f0 + g33 * t0
-            ds = p40 * v + p41 * w + p42 * il + p43 * ir + p45 * th + g40 * ul + g41 * ur + g42 * f0 + g43 * t0
-            th1 = p50 * v + p51 * w + p52 * il + p53 * ir + p55 * th + g50 * ul + g51 * ur + g52 * f0 + g53 * t0
-            if left_end_V is not None or right_end_V is not None:
-                le = ul if left_end_V is None else left_end_V
-                re = ur if right_end_V is None else right_end_V
-                dl = (-supply if le < -supply else supply if le > supply else le) - ul
-                dr = (-supply if re < -supply else supply if re > supply else re) - ur
-                v1 += h00 * dl + h01 * dr
-                w1 += h10 * dl + h11 * dr
-                il1 += h20 * dl + h21 * dr
-                ir1 += h30 * dl + h31 * dr
-                ds += h40 * dl + h41 * dr
-                th1 += h50 * dl + h51 * dr
-            # Corrector: the nonlinear force taken linear between the start and the predicted end.
-            f1, t1 = nonlinear(v1, w1, th1, st.t_s + h)
-            df, dt = f1 - f0, t1 - t0
-            v1 += h02 * df + h03 * dt
-            w1 += h12 * df + h13 * dt
-            il1 += h22 * df + h23 * dt
-            ir1 += h32 * df + h33 * dt
-            ds += h42 * df + h43 * dt
-            th1 += h52 * df + h53 * dt
-            dth = th1 - th
-            half = 0.5 * dth
-            chord = sin(half) / half if abs(half) > 1e-9 else 1.0
-            heading = th + half
-            st.x_m += ds * chord * cos(heading)
-            st.y_m += ds * chord * sin(heading)
-            st.theta_rad = th1
-            st.v_mps, st.w_radps, st.left_A, st.right_A = v1, w1, il1, ir1
-            st.left_wheel_rad += rho_l * (ds - b * dth)
-            st.right_wheel_rad += rho_r * (ds + b * dth)
-            st.t_s += h
-            return st
-
-        return step
+        ramp = left_end_V is not None or right_end_V is not None
+        (st.t_s, st.x_m, st.y_m, st.theta_rad, st.v_mps, st.w_radps, st.left_A, st.right_A,
+         st.left_wheel_rad, st.right_wheel_rad) = plant_step(
+            self.coefficients, st.t_s, st.x_m, st.y_m, st.theta_rad, st.v_mps, st.w_radps,
+            st.left_A, st.right_A, st.left_wheel_rad, st.right_wheel_rad, left_V, right_V,
+            left_V if left_end_V is None else left_end_V,
+            right_V if right_end_V is None else right_end_V, ramp)
+        return st
 
     def wheel_speeds_radps(self):
         st = self.state

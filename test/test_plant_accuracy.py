@@ -1,5 +1,6 @@
 """The plant's exact-over-a-step integration against an independent
 high-accuracy integration (scipy Radau) and analytic steady states."""
+import dataclasses
 import math
 from dataclasses import replace
 
@@ -54,7 +55,7 @@ def test_pose_matches_radau_within_0_1_mm_over_10_s(overrides):
 def test_stable_with_steps_far_beyond_the_electrical_time_constant():
     robot = replace(load_robot(), plant_step_s=0.02)  # 20 ms >> L/R of about 0.5-1 ms
     plant = run_plant(robot, lambda t: (24.0, 24.0), 5.0)
-    assert all(math.isfinite(v) for v in vars(plant.state).values())
+    assert all(math.isfinite(v) for v in dataclasses.astuple(plant.state))
     assert 0.5 < plant.state.v_mps < 3.0
 
 

@@ -4,12 +4,96 @@ import math
 
 import numpy as np
 
+from hfuzzy_nav.core.formula import formula
 from hfuzzy_nav.core.steering import posture_error
+from hfuzzy_nav.core.velocity_control import saturate
+
+
+@formula
+def kanayama_command(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad, ref_v_mps,
+                     ref_w_radps, k_x_per_s, k_y_per_m2, k_theta_per_m):
+    """Kanayama et al. (1990): v = v_r cos e_theta + K_x e_x,
+    w = w_r + v_r (K_y e_y + K_theta sin e_theta), errors by eq 24."""
+    e_x, e_y, e_th = posture_error(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad)
+    v = ref_v_mps * math.cos(e_th) + k_x_per_s * e_x
+    w = ref_w_radps + ref_v_mps * (k_y_per_m2 * e_y + k_theta_per_m * math.sin(e_th))
+    return v, w
+
+
+@formula
+def nearest_path_index(px, py, n, x_m, y_m, start, search_points):
+    """Index of the nearest of the path points start .. start + search_points - 1
+    to (x, y) (the lowest on a tie): a path that crosses or closes on itself
+    (figure eight, square) is followed in order, no lap skipped."""
+    best, best_d = start, math.inf
+    end = min(n, start + search_points)
+    for i in range(start, end):
+        d = (px[i] - x_m) ** 2 + (py[i] - y_m) ** 2
+        if d < best_d:
+            best, best_d = i, d
+    return best
+
+
+@formula
+def pure_pursuit_command(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad, ref_v_mps,
+                         lookahead_time_s, min_lookahead_m, max_lookahead_m, min_radius_m,
+                         along_track_gain_per_s, max_speed_mps, px, py, s, n, last, search_points):
+    """Regulated pure pursuit: speed = the reference's plus K_s e_x (in [0, max]),
+    a lookahead of speed x time in [min, max] along the path points (px, py) at
+    arc lengths s from the nearest one, curvature 2 l_y / l^2 of the lookahead
+    point, the speed cut below min_radius_m. Returns (v, w, nearest index)."""
+    e_x, _, _ = posture_error(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad)
+    speed = min(max_speed_mps, max(0.0, ref_v_mps + along_track_gain_per_s * e_x))
+    lookahead = min(max_lookahead_m, max(min_lookahead_m, abs(speed) * lookahead_time_s))
+    i = nearest_path_index(px, py, n, x_m, y_m, last, search_points)
+    target = s[i] + lookahead
+    j = i
+    while j + 1 < n and s[j] < target:
+        j += 1
+    c, sn = math.cos(theta_rad), math.sin(theta_rad)
+    lx = c * (px[j] - x_m) + sn * (py[j] - y_m)
+    ly = -sn * (px[j] - x_m) + c * (py[j] - y_m)
+    dist2 = lx * lx + ly * ly
+    if dist2 < 1e-9:
+        return 0.0, 0.0, i
+    curvature = 2.0 * ly / dist2
+    if abs(curvature) > 1e-9 and 1.0 / abs(curvature) < min_radius_m:
+        speed *= (1.0 / abs(curvature)) / min_radius_m  # curvature-regulated speed
+    return speed, speed * curvature, i
+
+
+@formula
+def pi_wheel_voltages(v_d, w_d, v, w, dt_s, kp, ki, kff, wheel_radius_m, half_track_m, supply_V,
+                      integral_V):
+    """A PI loop per wheel over the wheel speeds (v_d, w_d) ask for, with a
+    back-EMF feed-forward; the integral (integral_V = [left, right], updated in
+    place) keeps only what fits the supply. Returns (left_V, right_V, saturated, reset)."""
+    r, b = wheel_radius_m, half_track_m
+    saturated = False
+    left = right = 0.0
+    for k in range(2):
+        sign = -1.0 if k == 0 else 1.0
+        wanted = (v_d + sign * b * w_d) / r
+        e = wanted - (v + sign * b * w) / r
+        integral = integral_V[k] + ki * e * dt_s
+        u = kff * wanted + kp * e + integral
+        clipped = saturate(u, supply_V)
+        if clipped != u:
+            saturated = True
+            integral -= u - clipped  # anti-windup: keep only what fits
+        integral_V[k] = saturate(integral, supply_V)
+        if k == 0:
+            left = clipped
+        else:
+            right = clipped
+    if not (math.isfinite(left) and math.isfinite(right)):
+        integral_V[0] = integral_V[1] = 0.0
+        return 0.0, 0.0, False, True
+    return left, right, saturated, False
 
 
 class KanayamaSteering:
-    """Kanayama, Kimura, Miyazaki & Noguchi (1990) tracking law:
-    v = v_r cos e_theta + K_x e_x,  w = w_r + v_r (K_y e_y + K_theta sin e_theta)."""
+    """The Kanayama tracking law (kanayama_command) with its gains."""
 
     def __init__(self, k_x_per_s, k_y_per_m2, k_theta_per_m):
         self.kx, self.ky, self.kth = k_x_per_s, k_y_per_m2, k_theta_per_m
@@ -19,17 +103,18 @@ class KanayamaSteering:
 
     def command(self, x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad,
                 ref_v_mps=0.0, ref_w_radps=0.0):
-        e_x, e_y, e_th = posture_error(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad)
-        v = ref_v_mps * math.cos(e_th) + self.kx * e_x
-        w = ref_w_radps + ref_v_mps * (self.ky * e_y + self.kth * math.sin(e_th))
-        return v, w
+        return kanayama_command(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad, ref_v_mps,
+                                ref_w_radps, self.kx, self.ky, self.kth)
 
 
 class PurePursuitSteering:
-    """Regulated pure pursuit in the manner of Nav2's RPP: a lookahead that
-    grows with speed, the speed cut on tight curvature, and (so it keeps to
-    a timed reference) the speed of the reference plus a correction of the
-    along-track error."""
+    """Regulated pure pursuit in the manner of Nav2's RPP (pure_pursuit_command):
+    a lookahead that grows with speed, the speed cut on tight curvature, and (so
+    it keeps to a timed reference) the speed of the reference plus a correction
+    of the along-track error."""
+
+    SPACING_M = 0.02   # path points this far apart
+    SEARCH_M = 1.0     # how far ahead of the last nearest point to look
 
     def __init__(self, lookahead_time_s, min_lookahead_m, max_lookahead_m, regulated_min_radius_m,
                  along_track_gain_per_s, max_speed_mps):
@@ -38,61 +123,36 @@ class PurePursuitSteering:
         self.min_radius_m = regulated_min_radius_m
         self.k_s = along_track_gain_per_s
         self.max_speed = max_speed_mps
+        self.search_points = int(self.SEARCH_M / self.SPACING_M) + 1
         self.px = self.py = self.s = None
         self._last = 0
 
     def set_reference(self, sampled):
-        self.spacing_m = 0.02
-        gx, gy, _, _ = sampled.path_points(self.spacing_m)
-        self.px, self.py = gx.tolist(), gy.tolist()
-        self.s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(gx), np.diff(gy)))]).tolist()
+        self.px, self.py, self.s = path_arrays(sampled, self.SPACING_M)
+        self.px, self.py, self.s = self.px.tolist(), self.py.tolist(), self.s.tolist()
         self._last = 0
-
-    SEARCH_M = 1.0  # how far ahead of the last nearest point to look
-
-    def _nearest_index(self, x, y):
-        """Nearest path point within SEARCH_M ahead of the last one: the path is
-        followed in order, and a path that crosses or closes on itself (figure
-        eight, square) must not make the robot skip a lap."""
-        px, py = self.px, self.py
-        best, best_d = self._last, math.inf
-        end = min(len(px), self._last + int(self.SEARCH_M / self.spacing_m) + 1)
-        for i in range(self._last, end):
-            d = (px[i] - x) ** 2 + (py[i] - y) ** 2
-            if d < best_d:
-                best, best_d = i, d
-        self._last = best
-        return best
 
     def command(self, x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad,
                 ref_v_mps=0.0, ref_w_radps=0.0):
         if self.px is None:
             raise RuntimeError('pure pursuit needs set_reference() with the path first')
-        e_x, _, _ = posture_error(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad)
-        speed = min(self.max_speed, max(0.0, ref_v_mps + self.k_s * e_x))
-        lookahead = min(self.max_lookahead_m,
-                        max(self.min_lookahead_m, abs(speed) * self.lookahead_time_s))
-        i = self._nearest_index(x_m, y_m)
-        target = self.s[i] + lookahead
-        j = i
-        while j + 1 < len(self.s) and self.s[j] < target:
-            j += 1
-        gx, gy = self.px[j], self.py[j]
-        c, s = math.cos(theta_rad), math.sin(theta_rad)
-        lx = c * (gx - x_m) + s * (gy - y_m)
-        ly = -s * (gx - x_m) + c * (gy - y_m)
-        dist2 = lx * lx + ly * ly
-        if dist2 < 1e-9:
-            return 0.0, 0.0
-        curvature = 2.0 * ly / dist2
-        if abs(curvature) > 1e-9 and 1.0 / abs(curvature) < self.min_radius_m:
-            speed *= (1.0 / abs(curvature)) / self.min_radius_m  # curvature-regulated speed
-        return speed, speed * curvature
+        v, w, self._last = pure_pursuit_command(
+            x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad, ref_v_mps,
+            self.lookahead_time_s, self.min_lookahead_m, self.max_lookahead_m, self.min_radius_m,
+            self.k_s, self.max_speed, self.px, self.py, self.s, len(self.px), self._last,
+            self.search_points)
+        return v, w
+
+
+def path_arrays(sampled, spacing_m):
+    """(x, y, arc length) arrays of a SampledReference's path points spacing_m apart."""
+    gx, gy, _, _ = sampled.path_points(spacing_m)
+    s = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(gx), np.diff(gy)))])
+    return gx, gy, s
 
 
 class PIWheelController:
-    """One PI loop per wheel over the wheel speeds that (v_d, w_d) ask for,
-    with a back-EMF feed-forward and anti-windup; same interface as the
+    """One PI loop per wheel (pi_wheel_voltages), same interface as the
     PFLC/PFAC pair: step(v_d, w_d, v, w) -> (left_V, right_V)."""
 
     def __init__(self, proportional_gain_V_per_radps, integral_gain_V_per_rad,
@@ -117,27 +177,8 @@ class PIWheelController:
         self.integral_V = list(memory)
 
     def step(self, v_d, w_d, v, w, dt_s=None):
-        dt = self.ts if dt_s is None else dt_s
-        r, b = self.r, self.b
-        wanted = ((v_d - b * w_d) / r, (v_d + b * w_d) / r)
-        measured = ((v - b * w) / r, (v + b * w) / r)
-        out = []
-        s = self.supply_V
-        self.saturated = False
-        for k in range(2):
-            e = wanted[k] - measured[k]
-            integral = self.integral_V[k] + self.ki * e * dt
-            u = self.kff * wanted[k] + self.kp * e + integral
-            clipped = -s if u < -s else s if u > s else u
-            if clipped != u:
-                self.saturated = True
-                integral -= u - clipped  # anti-windup: keep only what fits
-            self.integral_V[k] = -s if integral < -s else s if integral > s else integral
-            out.append(clipped)
-        if not (math.isfinite(out[0]) and math.isfinite(out[1])):
-            # Inputs are bounded upstream; should the state still overflow, start again at 0 V.
-            self.reset()
-            self.resets += 1
-            self.saturated = False
-            return 0.0, 0.0
-        return out[0], out[1]
+        left, right, self.saturated, reset = pi_wheel_voltages(
+            v_d, w_d, v, w, self.ts if dt_s is None else dt_s, self.kp, self.ki, self.kff,
+            self.r, self.b, self.supply_V, self.integral_V)
+        self.resets += reset
+        return left, right

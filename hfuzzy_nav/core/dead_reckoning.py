@@ -2,22 +2,65 @@
 an environmental sensor that the paper proposes."""
 import math
 
+from hfuzzy_nav.core.formula import formula
+
 INTEGRATIONS = ('euler', 'exact_arc')
 
 
+TWO_PI = 2.0 * math.pi
+
+
+@formula
 def wrap_angle(a):
-    """a wrapped into (-pi, pi]."""
-    a = math.fmod(a + math.pi, 2.0 * math.pi)
+    """a wrapped into (-pi, pi]: fmod(a + pi, 2 pi), moved up by 2 pi if <= 0,
+    minus pi. The remainder is exact for |a + pi| < 4 pi (a subtraction of
+    numbers within a factor 2); NaN and infinities give NaN."""
+    a = a + math.pi
+    if not -1e300 < a < 1e300:
+        return math.nan
+    if a >= TWO_PI or a <= -TWO_PI:
+        a -= TWO_PI * int(a / TWO_PI)
     if a <= 0.0:
-        a += 2.0 * math.pi
+        a += TWO_PI
     return a - math.pi
 
 
+@formula
 def body_velocity(left_radps, right_radps, wheel_radius_m, half_track_m):
-    """(v, w) from wheel speeds, eqs 21-22."""
+    """Eqs 21-22: (v, w) from wheel speeds."""
     v = wheel_radius_m * (left_radps + right_radps) * 0.5
     w = wheel_radius_m * (right_radps - left_radps) / (2.0 * half_track_m)
     return v, w
+
+
+@formula
+def integrate_pose(x_m, y_m, theta_rad, v_mps, w_radps, dt_s, exact_arc):
+    """Eq 23: the pose advanced by (v, w) held over dt_s, with the heading of
+    the start of the interval (Euler, as printed) or, with exact_arc, along
+    the constant-(v, w) arc (exact for the encoder data)."""
+    dth = w_radps * dt_s
+    if exact_arc:
+        half = 0.5 * dth
+        chord = math.sin(half) / half if abs(half) > 1e-9 else 1.0
+        ds = v_mps * dt_s * chord
+        x_m += ds * math.cos(theta_rad + half)
+        y_m += ds * math.sin(theta_rad + half)
+    else:
+        x_m += dt_s * v_mps * math.cos(theta_rad)
+        y_m += dt_s * v_mps * math.sin(theta_rad)
+    return x_m, y_m, wrap_angle(theta_rad + dth)
+
+
+@formula
+def odometry_step(left_rad, right_rad, last_left_rad, last_right_rad, dt_s, wheel_radius_m,
+                  half_track_m, exact_arc, x_m, y_m, theta_rad):
+    """One encoder reading dt_s after the previous one: wheel speeds by
+    differences, eqs 21-22, eq 23. Returns (x, y, theta, v, w, left_radps, right_radps)."""
+    left_radps = (left_rad - last_left_rad) / dt_s
+    right_radps = (right_rad - last_right_rad) / dt_s
+    v, w = body_velocity(left_radps, right_radps, wheel_radius_m, half_track_m)
+    x_m, y_m, theta_rad = integrate_pose(x_m, y_m, theta_rad, v, w, dt_s, exact_arc)
+    return x_m, y_m, theta_rad, v, w, left_radps, right_radps
 
 
 class WheelRates:
@@ -26,11 +69,11 @@ class WheelRates:
     joint_states carry no velocity, the simulated encoders)."""
 
     def __init__(self):
-        self._last = None  # (left_rad, right_rad) of the previous reading
+        self.last = None  # (left_rad, right_rad) of the previous reading
         self._last_stamp_s = None
 
     def reset(self):
-        self._last = None
+        self.last = None
         self._last_stamp_s = None
 
     def update_stamped(self, t_s, left_rad, right_rad):
@@ -42,7 +85,7 @@ class WheelRates:
     def update(self, left_rad, right_rad, dt_s):
         """(left_radps, right_radps) over the `dt_s` since the previous reading,
         or None for the first reading (or a repeated one, dt_s <= 0)."""
-        last, self._last = self._last, (left_rad, right_rad)
+        last, self.last = self.last, (left_rad, right_rad)
         if last is None or dt_s <= 0.0:
             return None
         return (left_rad - last[0]) / dt_s, (right_rad - last[1]) / dt_s
@@ -128,30 +171,21 @@ class DeadReckoning:
     def update(self, left_rad, right_rad, dt_s):
         """Take one encoder reading `dt_s` after the previous one; returns (v, w).
 
-        The first reading only sets the reference angles.
+        The first reading (or one with dt_s <= 0) only sets the reference angles.
         """
-        rates = self.rates.update(left_rad, right_rad, dt_s)
-        if rates is None:
+        last = self.rates.last
+        self.rates.last = (left_rad, right_rad)
+        if last is None or dt_s <= 0.0:
             return self.v_mps, self.w_radps
-        self.left_radps, self.right_radps = rates
-        v, w = body_velocity(self.left_radps, self.right_radps, self.r, self.b)
-        self.integrate(v, w, dt_s)
-        return v, w
+        (self.x_m, self.y_m, self.theta_rad, self.v_mps, self.w_radps, self.left_radps,
+         self.right_radps) = odometry_step(left_rad, right_rad, last[0], last[1], dt_s, self.r,
+                                           self.b, self.exact, self.x_m, self.y_m, self.theta_rad)
+        return self.v_mps, self.w_radps
 
     def integrate(self, v_mps, w_radps, dt_s):
         """Advance the pose by body velocities held over `dt_s`."""
-        th = self.theta_rad
-        dth = w_radps * dt_s
-        if self.exact:
-            half = 0.5 * dth
-            chord = math.sin(half) / half if abs(half) > 1e-9 else 1.0
-            ds = v_mps * dt_s * chord
-            self.x_m += ds * math.cos(th + half)
-            self.y_m += ds * math.sin(th + half)
-        else:
-            self.x_m += dt_s * v_mps * math.cos(th)
-            self.y_m += dt_s * v_mps * math.sin(th)
-        self.theta_rad = wrap_angle(th + dth)
+        self.x_m, self.y_m, self.theta_rad = integrate_pose(
+            self.x_m, self.y_m, self.theta_rad, v_mps, w_radps, dt_s, self.exact)
         self.v_mps, self.w_radps = v_mps, w_radps
 
     def correct(self, x_m, y_m, theta_rad, gain=1.0):

@@ -2,14 +2,17 @@
 two-input rule tables, min or product inference and the centre-average
 defuzzifier (eq 20).
 
-Two evaluation paths share one set of numbers and one summation order, so
-they agree bit for bit: `evaluate` (scalar, for control loops: only the
-active terms are visited) and `evaluate_batch` (numpy, arrays of inputs).
+The formulas (eqs 29 and 20) are plain functions that the batch simulator
+compiles (core/formula.py); TermSet and FuzzySystem validate a system and
+hold its numbers in the form the formulas read.
 """
+import math
+
 import numpy as np
 
 from hfuzzy_nav.core.config import finite_number as _finite
 from hfuzzy_nav.core.errors import ConfigError
+from hfuzzy_nav.core.formula import formula
 
 INFERENCE_METHODS = ('min', 'product')
 
@@ -51,15 +54,10 @@ class TermSet:
                                   f'vertex {b1} must lie above the vertex {b0} of {n0}')
         self._check_coverage(source, key)
         self.index = {n: i for i, n in enumerate(self.names)}
-        # A partition: no term reaches past its neighbours' vertices, so at most two
-        # adjacent terms are active anywhere (true of the paper's Figs 3-4 shapes).
-        self.is_partition = all(a1 >= b0 and c0 <= b1 for (_, b0, c0), (a1, b1, _)
-                                in zip(self.abc, self.abc[1:]))
-        arr = np.array(self.abc)
-        self._a, self._b, self._c = arr[:, 0], arr[:, 1], arr[:, 2]
-        last = len(self.abc) - 1
-        # (a, b, c, is_left_shoulder, is_right_shoulder) for the hot path.
-        self._fast = [(a, b, c, i == 0, i == last) for i, (a, b, c) in enumerate(self.abc)]
+        # The vertices as the formulas read them: one sequence per corner.
+        self.a = [a for a, _, _ in self.abc]
+        self.b = [b for _, b, _ in self.abc]
+        self.c = [c for _, _, c in self.abc]
 
     def _check_coverage(self, source, key):
         """Every point of the universe must belong to some term with mu > 0;
@@ -72,53 +70,81 @@ class TermSet:
                                   'no rule would fire there')
             reach = max(reach, c)
 
+    def membership(self, x):
+        """[membership of each term] at x (eq 29)."""
+        mu = [0.0] * len(self.abc)
+        memberships(x, self.lo, self.hi, self.a, self.b, self.c, len(mu), mu)
+        return mu
+
     def active(self, x):
         """[(term index, membership)] of the terms with membership > 0 at x."""
-        x = self.lo if x < self.lo else self.hi if x > self.hi else x
-        out = []
-        for i, (a, b, c, left, right) in enumerate(self._fast):
-            if x < b:
-                if left:
-                    out.append((i, 1.0))
-                elif x > a:
-                    out.append((i, (x - a) / (b - a)))
-            elif x > b:
-                if right:
-                    out.append((i, 1.0))
-                elif x < c:
-                    out.append((i, (c - x) / (c - b)))
+        return [(i, m) for i, m in enumerate(self.membership(x)) if m > 0.0]
+
+
+@formula
+def memberships(x, lo, hi, a, b, c, n, mu):
+    """Eq 29: mu[t] of each of the n triangular terms (a, b, c) at x, clamped to
+    [lo, hi]; the first term is a left shoulder (1 below its vertex b), the
+    last a right shoulder (1 above its vertex), as in the paper's Figs 3-4."""
+    x = lo if x < lo else hi if x > hi else x
+    last = n - 1
+    for t in range(n):
+        bt = b[t]
+        if x < bt:
+            if t == 0:
+                m = 1.0
             else:
-                out.append((i, 1.0))
-        return out
+                at = a[t]
+                m = (x - at) / (bt - at) if x > at else 0.0
+        elif x > bt:
+            if t == last:
+                m = 1.0
+            else:
+                ct = c[t]
+                m = (ct - x) / (ct - bt) if x < ct else 0.0
+        else:
+            m = 1.0
+        mu[t] = m
 
-    def adjacent_memberships(self, x):
-        """For a partition: (index i, membership of term i, of term i+1) at each x,
-        with the formulas of `active` (so the two paths agree bit for bit): on
-        [b_i, b_i+1] term i falls and term i+1 rises; beyond the outer vertices
-        the shoulders hold 1."""
-        x = np.clip(np.asarray(x, dtype=float), self.lo, self.hi)
-        n = len(self.abc)
-        i = np.clip(np.searchsorted(self._b, x, side='right') - 1, 0, n - 2)
-        b_lo, c_lo = self._b[i], self._c[i]
-        a_hi, b_hi = self._a[i + 1], self._b[i + 1]
-        with np.errstate(divide='ignore', invalid='ignore'):
-            mu_lo = np.where(x < c_lo, (c_lo - x) / (c_lo - b_lo), 0.0)
-            mu_hi = np.where(x > a_hi, (x - a_hi) / (b_hi - a_hi), 0.0)
-        mu_lo = np.where(x < b_lo, 1.0, mu_lo)    # left shoulder, below its vertex
-        mu_hi = np.where(x > b_hi, 1.0, mu_hi)    # right shoulder, above its vertex
-        return i, mu_lo, mu_hi
 
-    def memberships(self, x):
-        """Membership of every term at each x: array of shape (terms, len(x))."""
-        x = np.clip(np.asarray(x, dtype=float), self.lo, self.hi)
-        mu = np.zeros((len(self.abc), x.size))
-        for i, (a, b, c, left, right) in enumerate(self._fast):
-            below = x < b
-            above = x > b
-            rise = 1.0 if left else np.where(x > a, (x - a) / (b - a) if b > a else 0.0, 0.0)
-            fall = 1.0 if right else np.where(x < c, (c - x) / (c - b) if c > b else 0.0, 0.0)
-            mu[i] = np.where(below, rise, np.where(above, fall, 1.0))
-        return mu
+@formula
+def centre_average(mu_r, nr, mu_c, nc, centres, n_out, product, out):
+    """Eq 20: out[o] = sum_ij w_ij y_oij / sum_ij w_ij over the rules whose terms
+    are active, w_ij = min(mu_r[i], mu_c[j]) (or the product); centres[o*nr*nc +
+    i*nc + j] is output o's consequent centre of rule (i, j). Rules are summed
+    rows then columns ascending. A NaN input gives NaN (0 / 0)."""
+    den = 0.0
+    for o in range(n_out):
+        out[o] = 0.0
+    for i in range(nr):
+        mi = mu_r[i]
+        if mi == 0.0:
+            continue
+        for j in range(nc):
+            mj = mu_c[j]
+            if mj == 0.0:
+                continue
+            w = mi * mj if product else (mi if mi < mj else mj)
+            cell = i * nc + j
+            for o in range(n_out):
+                out[o] += w * centres[o * nr * nc + cell]
+            den += w
+    for o in range(n_out):
+        out[o] /= den
+
+
+@formula
+def fuzzy_evaluate(x, y, r_lo, r_hi, ra, rb, rc, nr, c_lo, c_hi, ca, cb, cc, nc, centres,
+                   n_out, product, mu_r, mu_c, out):
+    """A two-input zero-order Sugeno system at (x, y): eq 29 on both inputs
+    (memberships into the scratch mu_r, mu_c), eq 20 into out."""
+    if x != x or y != y:
+        for o in range(n_out):
+            out[o] = math.nan
+        return
+    memberships(x, r_lo, r_hi, ra, rb, rc, nr, mu_r)
+    memberships(y, c_lo, c_hi, ca, cb, cc, nc, mu_c)
+    centre_average(mu_r, nr, mu_c, nc, centres, n_out, product, out)
 
 
 class RuleTable:
@@ -159,77 +185,31 @@ class FuzzySystem:
                     row.append(float(centres[term]))
                 grid.append(row)
             self.centres.append(grid)
-        self._product = inference == 'product'
+        self.product = inference == 'product'
+        # What fuzzy_evaluate reads: centres flattened output-major, scratch for memberships.
+        self.n_out = len(self.centres)
+        self.flat_centres = [v for grid in self.centres for row in grid for v in row]
+        self._mu_r = [0.0] * len(rows.abc)
+        self._mu_c = [0.0] * len(columns.abc)
+        self._out = [0.0] * self.n_out
+        r, c = rows, columns
+        self.arguments = (r.lo, r.hi, r.a, r.b, r.c, len(r.abc), c.lo, c.hi, c.a, c.b, c.c,
+                          len(c.abc), self.flat_centres, self.n_out, self.product)
 
     def evaluate(self, row_value, column_value):
         """Crisp outputs (a tuple, one per output) at one input pair."""
-        act_r = self.rows.active(row_value)
-        act_c = self.columns.active(column_value)
-        product = self._product
-        centres = self.centres
-        n = len(centres)
-        if n == 2:  # the fuzzy steering's (v_d, w_d): unrolled for speed
-            c0, c1 = centres
-            num0 = num1 = den = 0.0
-            for i, mi in act_r:
-                r0, r1 = c0[i], c1[i]
-                for j, mj in act_c:
-                    w = mi * mj if product else (mi if mi < mj else mj)
-                    num0 += w * r0[j]
-                    num1 += w * r1[j]
-                    den += w
-            return num0 / den, num1 / den
-        nums = [0.0] * n
-        den = 0.0
-        for i, mi in act_r:
-            for j, mj in act_c:
-                w = mi * mj if product else (mi if mi < mj else mj)
-                for o in range(n):
-                    nums[o] += w * centres[o][i][j]
-                den += w
-        return tuple(num / den for num in nums)
+        out = self._out
+        fuzzy_evaluate(row_value, column_value, *self.arguments, self._mu_r, self._mu_c, out)
+        return tuple(out)
 
-    def evaluate_batch(self, row_values, column_values):
+    def evaluate_many(self, row_values, column_values):
         """Crisp outputs at arrays of input pairs: a tuple of arrays, one per output."""
         rv = np.asarray(row_values, dtype=float).ravel()
         cv = np.asarray(column_values, dtype=float).ravel()
         if rv.shape != cv.shape:
             raise ValueError(f'input arrays differ in length: {rv.size} and {cv.size}')
-        if self.rows.is_partition and self.columns.is_partition:
-            return self._evaluate_partitions(rv, cv)
-        mu_r = self.rows.memberships(rv)
-        mu_c = self.columns.memberships(cv)
-        nums = [np.zeros(rv.size) for _ in self.centres]
-        den = np.zeros(rv.size)
-        # Same order of summation as `evaluate`; inactive rules add exact zeros.
-        for i in range(mu_r.shape[0]):
-            mi = mu_r[i]
-            for j in range(mu_c.shape[0]):
-                w = mi * mu_c[j] if self._product else np.minimum(mi, mu_c[j])
-                for o, grid in enumerate(self.centres):
-                    nums[o] += w * grid[i][j]
-                den += w
-        return tuple(num / den for num in nums)
-
-
-    def _evaluate_partitions(self, rv, cv):
-        """Batch path for partitions: only the 2 x 2 adjacent rules, summed in the
-        scalar path's order (rows, then columns, ascending), so results agree bit for bit."""
-        ir, r0, r1 = self.rows.adjacent_memberships(rv)
-        ic, c0, c1 = self.columns.adjacent_memberships(cv)
-        ncols = len(self.columns.abc)
-        flat = ir * ncols + ic
-        grids = [np.asarray(g, dtype=float).ravel() for g in self.centres]
-        nums = [np.zeros(rv.size) for _ in grids]
-        den = np.zeros(rv.size)
-        for offset_r, mi in ((0, r0), (ncols, r1)):
-            for offset_c, mj in ((0, c0), (1, c1)):
-                w = mi * mj if self._product else np.minimum(mi, mj)
-                index = flat + (offset_r + offset_c)
-                for num, grid in zip(nums, grids):
-                    num += w * grid.take(index)
-                den += w
-        return tuple(num / den for num in nums)
+        res = np.array([self.evaluate(r, c) for r, c in zip(rv.tolist(), cv.tolist())])
+        return tuple(res.reshape(-1, self.n_out).T.copy())
 
 
 def equally_spaced_centres(terms, low, high):

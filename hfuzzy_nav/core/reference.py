@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 
+from hfuzzy_nav.core.nearest import PathGrid
+
 
 class Segment:
     """A line (curvature 0) or an arc of signed curvature; positive turns left."""
@@ -185,6 +187,7 @@ class SampledReference:
         self.v = np.asarray(v, dtype=float)
         self.w = np.asarray(w, dtype=float)
         self._points = {}   # spacing -> path_points(spacing): metrics and plots ask again
+        self._grids = {}    # spacing -> PathGrid of those points
 
     @classmethod
     def from_reference(cls, reference, step_s=0.05, end_time_s=None):
@@ -233,35 +236,9 @@ class SampledReference:
     def nearest(self, px, py, spacing_m=0.01):
         """For each point: (distance, signed lateral offset (left +), path
         tangent angle, most recent turn sign) of the nearest path point."""
-        gx, gy, gth, turn_sign = self.path_points(spacing_m)
-        px = np.asarray(px, dtype=float)
-        py = np.asarray(py, dtype=float)
-        if gx.size == 1:
-            d = np.hypot(px - gx[0], py - gy[0])
-            return d, np.zeros_like(d), np.full_like(d, gth[0]), np.zeros_like(d)
-        ax, ay = gx[:-1], gy[:-1]
-        sx, sy = np.diff(gx), np.diff(gy)
-        seg_len2 = sx * sx + sy * sy
-        dist = np.empty(px.size)
-        lateral = np.empty(px.size)
-        tangent = np.empty(px.size)
-        turn = np.empty(px.size)
-        chunk = max(1, 2_000_000 // ax.size)
-        for lo in range(0, px.size, chunk):
-            qx = px[lo:lo + chunk, None]
-            qy = py[lo:lo + chunk, None]
-            u = np.clip(((qx - ax) * sx + (qy - ay) * sy) / seg_len2, 0.0, 1.0)
-            cx, cy = ax + u * sx, ay + u * sy
-            d2 = (qx - cx) ** 2 + (qy - cy) ** 2
-            k = np.argmin(d2, axis=1)
-            rows = np.arange(k.size)
-            uk = u[rows, k]
-            dist[lo:lo + chunk] = np.sqrt(d2[rows, k])
-            cross = sx[k] * (qy[:, 0] - ay[k]) - sy[k] * (qx[:, 0] - ax[k])
-            lateral[lo:lo + chunk] = np.sign(cross) * dist[lo:lo + chunk]
-            tangent[lo:lo + chunk] = gth[k] + uk * (gth[k + 1] - gth[k])
-            turn[lo:lo + chunk] = turn_sign[k]
-        return dist, lateral, tangent, turn
+        if spacing_m not in self._grids:
+            self._grids[spacing_m] = PathGrid(*self.path_points(spacing_m))
+        return self._grids[spacing_m].nearest(px, py)
 
     def first_turn_time_s(self):
         """When the reference first curves (None for a straight path)."""

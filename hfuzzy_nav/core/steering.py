@@ -3,13 +3,39 @@ where the reference is, seen from the robot, to desired (v_d, w_d)."""
 import math
 
 from hfuzzy_nav.core.dead_reckoning import wrap_angle
+from hfuzzy_nav.core.formula import formula
+from hfuzzy_nav.core.fuzzy import fuzzy_evaluate
 
 
+@formula
 def posture_error(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad):
-    """(e_x, e_y, e_theta): the reference pose in the robot's frame, eq 24."""
+    """Eq 24: (e_x, e_y, e_theta), the reference pose in the robot's frame."""
     dx, dy = ref_x_m - x_m, ref_y_m - y_m
     c, s = math.cos(theta_rad), math.sin(theta_rad)
     return c * dx + s * dy, -s * dx + c * dy, wrap_angle(ref_theta_rad - theta_rad)
+
+
+@formula
+def fuzzy_steering_command(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad, ref_v_mps,
+                           ref_w_radps, lookahead_m, feedforward, nominal_v_mps, nominal_w_radps,
+                           r_lo, r_hi, ra, rb, rc, nr, c_lo, c_hi, ca, cb, cc, nc, centres,
+                           n_out, product, mu_r, mu_c, out):
+    """Eqs 25-26: (v_d, w_d) = FS(phi, d_e), d_e and phi the distance and
+    bearing of the reference point (moved lookahead_m ahead along the reference
+    heading) in the robot's frame; with feedforward, plus (v_r, w_r) minus the
+    FS's nominal output on the reference. The FS's numbers follow as
+    fuzzy_evaluate takes them."""
+    if lookahead_m != 0.0:
+        ref_x_m += lookahead_m * math.cos(ref_theta_rad)
+        ref_y_m += lookahead_m * math.sin(ref_theta_rad)
+    e_x, e_y, _ = posture_error(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad)
+    fuzzy_evaluate(math.atan2(e_y, e_x), math.hypot(e_x, e_y), r_lo, r_hi, ra, rb, rc, nr,
+                   c_lo, c_hi, ca, cb, cc, nc, centres, n_out, product, mu_r, mu_c, out)
+    v_d, w_d = out[0], out[1]
+    if feedforward:
+        v_d += ref_v_mps - nominal_v_mps
+        w_d += ref_w_radps - nominal_w_radps
+    return v_d, w_d
 
 
 class FuzzySteering:
@@ -27,7 +53,10 @@ class FuzzySteering:
         self.system = system
         self.lookahead_m = lookahead_m
         self.feedforward = feedforward
-        self._nominal = system.evaluate(0.0, lookahead_m) if feedforward else (0.0, 0.0)
+        self.nominal = system.evaluate(0.0, lookahead_m) if feedforward else (0.0, 0.0)
+        self._out = [0.0] * system.n_out
+        self._mu_r = [0.0] * len(system.rows.abc)
+        self._mu_c = [0.0] * len(system.columns.abc)
 
     def set_reference(self, sampled):
         """Not needed: the FS sees only the reference point."""
@@ -35,13 +64,7 @@ class FuzzySteering:
     def command(self, x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad,
                 ref_v_mps=0.0, ref_w_radps=0.0):
         """(v_d, w_d) for the robot at (x, y, theta) and the reference pose."""
-        if self.lookahead_m:
-            ref_x_m += self.lookahead_m * math.cos(ref_theta_rad)
-            ref_y_m += self.lookahead_m * math.sin(ref_theta_rad)
-        e_x, e_y, _ = posture_error(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad)
-        d_e, phi = math.hypot(e_x, e_y), math.atan2(e_y, e_x)
-        v_d, w_d = self.system.evaluate(phi, d_e)
-        if self.feedforward:
-            v_d += ref_v_mps - self._nominal[0]
-            w_d += ref_w_radps - self._nominal[1]
-        return v_d, w_d
+        return fuzzy_steering_command(
+            x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad, ref_v_mps, ref_w_radps,
+            self.lookahead_m, self.feedforward, self.nominal[0], self.nominal[1],
+            *self.system.arguments, self._mu_r, self._mu_c, self._out)

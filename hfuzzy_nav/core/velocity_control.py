@@ -2,9 +2,91 @@
 a drive signal, and the mixing of the two signals into wheel voltages."""
 import math
 
+from hfuzzy_nav.core.formula import formula
+from hfuzzy_nav.core.fuzzy import fuzzy_evaluate
+
+
+@formula
+def velocity_loop_step(desired, measured, prev_error, has_prev, integral_V, dt_s, sample_time_s,
+                       inv_error_scale, inv_change_scale, feedforward_gain, output_scale_V,
+                       integral_gain, integral_limit_V, r_lo, r_hi, ra, rb, rc, nr, c_lo, c_hi,
+                       ca, cb, cc, nc, centres, n_out, product, mu_r, mu_c, out):
+    """Eqs 27-28: u = K i_d + C f(r, theta) [+ integral], with e and De scaled by
+    1/E and 1/D, r = hypot(e/E, De/D), theta = atan2(De/D, e/E); De rescaled to a
+    change per sample_time_s when the interval dt_s differs. The loop's fuzzy
+    system follows as fuzzy_evaluate takes it. Returns (u_V, error, integral_V)."""
+    e = desired - measured
+    de = e - prev_error if has_prev else 0.0
+    if dt_s != sample_time_s and dt_s > 0.0:
+        de *= sample_time_s / dt_s
+    en, den = e * inv_error_scale, de * inv_change_scale
+    fuzzy_evaluate(math.atan2(den, en), math.hypot(en, den), r_lo, r_hi, ra, rb, rc, nr,
+                   c_lo, c_hi, ca, cb, cc, nc, centres, n_out, product, mu_r, mu_c, out)
+    if integral_gain != 0.0:
+        i = integral_V + integral_gain * e * dt_s
+        integral_V = -integral_limit_V if i < -integral_limit_V else (
+            integral_limit_V if i > integral_limit_V else i)
+    return feedforward_gain * desired + output_scale_V * out[0] + integral_V, e, integral_V
+
+
+@formula
+def unwind(integral_V, integral_gain, excess_V):
+    """Anti-windup: the integral less what pushed the output excess_V past saturation."""
+    if integral_gain != 0.0 and excess_V != 0.0 and excess_V * integral_V > 0.0:
+        integral_V -= math.copysign(min(abs(excess_V), abs(integral_V)), integral_V)
+    return integral_V
+
+
+@formula
+def saturate(volts, supply_V):
+    """volts clipped to [-supply_V, supply_V]."""
+    return -supply_V if volts < -supply_V else supply_V if volts > supply_V else volts
+
+
+@formula
+def mix_and_saturate(u_v, u_w, supply_V):
+    """u_l = u_v - u_w, u_r = u_v + u_w (the paper does not print it), each clipped
+    to the supply. Returns (left_V, right_V, left excess, right excess): what the
+    clipping took off each wheel (not finite when the mix was not)."""
+    left, right = u_v - u_w, u_v + u_w
+    left_c, right_c = saturate(left, supply_V), saturate(right, supply_V)
+    return left_c, right_c, left - left_c, right - right_c
+
+
+@formula
+def fuzzy_wheel_voltages(v_d, w_d, v, w, dt_s, sample_time_s, supply_V, state, linear, angular,
+                         r_lo, r_hi, ra, rb, rc, nr, c_lo, c_hi, ca, cb, cc, nc, centres, n_out,
+                         product, mu_r, mu_c, out):
+    """PFLC + PFAC + mixing: (v_d, w_d, v, w) to wheel voltages at the supply.
+    state = [previous e_v, has one (1.0), integral_v, previous e_w, has one,
+    integral_w], updated in place; linear, angular = [1/E, 1/D, K, C, K_i]; the
+    loops' fuzzy system follows as fuzzy_evaluate takes it. The integrals are
+    unwound by what saturation clipped; a mix that is not finite resets both
+    loops and gives 0 V. Returns (left_V, right_V, saturated, reset)."""
+    u_v, e_v, i_v = velocity_loop_step(
+        v_d, v, state[0], state[1] != 0.0, state[2], dt_s, sample_time_s, linear[0], linear[1],
+        linear[2], linear[3], linear[4], supply_V, r_lo, r_hi, ra, rb, rc, nr, c_lo, c_hi, ca,
+        cb, cc, nc, centres, n_out, product, mu_r, mu_c, out)
+    u_w, e_w, i_w = velocity_loop_step(
+        w_d, w, state[3], state[4] != 0.0, state[5], dt_s, sample_time_s, angular[0], angular[1],
+        angular[2], angular[3], angular[4], supply_V, r_lo, r_hi, ra, rb, rc, nr, c_lo, c_hi, ca,
+        cb, cc, nc, centres, n_out, product, mu_r, mu_c, out)
+    left, right, ex_l, ex_r = mix_and_saturate(u_v, u_w, supply_V)
+    if not (math.isfinite(ex_l) and math.isfinite(ex_r)):
+        for k in range(6):
+            state[k] = 0.0
+        return 0.0, 0.0, False, True
+    saturated = ex_l != 0.0 or ex_r != 0.0
+    if saturated:
+        i_v = unwind(i_v, linear[4], 0.5 * (ex_l + ex_r))
+        i_w = unwind(i_w, angular[4], 0.5 * (ex_r - ex_l))
+    state[0], state[1], state[2] = e_v, 1.0, i_v
+    state[3], state[4], state[5] = e_w, 1.0, i_w
+    return left, right, saturated, False
+
 
 class VelocityLoop:
-    """u(k) = K i_d(k) + C f(r(k), theta(k)) [+ integral, enhanced preset].
+    """The numbers of one of the PFLC (linear) and PFAC (angular) loops.
 
     The error e and its change De are divided by their scales E and D
     (the paper gives none; without them r mixes units), then
@@ -13,95 +95,45 @@ class VelocityLoop:
     """
 
     def __init__(self, system, feedforward_gain, output_scale_V, error_scale,
-                 error_change_scale, integral_gain=0.0, sample_time_s=0.01,
-                 integral_limit_V=math.inf):
+                 error_change_scale, integral_gain=0.0, sample_time_s=0.01):
         self.system = system
-        self.k, self.c = feedforward_gain, output_scale_V
-        self.inv_e, self.inv_de = 1.0 / error_scale, 1.0 / error_change_scale
-        self.ki = integral_gain
         self.ts = sample_time_s
-        self.integral_limit_V = integral_limit_V   # a bounded state: no windup past the supply
-        self.reset()
-
-    def reset(self):
-        self.prev_error = None
-        self.integral_V = 0.0
-
-    def memory(self):
-        return (self.prev_error, self.integral_V)
-
-    def restore(self, memory):
-        self.prev_error, self.integral_V = memory
-
-    def step(self, desired, measured, dt_s=None):
-        """Drive signal in volts (before mixing and saturation). dt_s, the
-        measured interval since the last step (sample_time_s when None),
-        rescales De to a change per sample_time_s and weights the integral."""
-        e = desired - measured
-        de = 0.0 if self.prev_error is None else e - self.prev_error
-        dt = self.ts if dt_s is None else dt_s
-        if dt != self.ts and dt > 0.0:
-            de *= self.ts / dt
-        self.prev_error = e
-        en, den = e * self.inv_e, de * self.inv_de
-        f = self.system.evaluate(math.atan2(den, en), math.hypot(en, den))[0]
-        if self.ki:
-            lim = self.integral_limit_V
-            i = self.integral_V + self.ki * e * dt
-            self.integral_V = -lim if i < -lim else lim if i > lim else i
-        return self.k * desired + self.c * f + self.integral_V
-
-    def unwind(self, excess_V):
-        """Anti-windup: take back integral that pushed the output past saturation."""
-        if self.ki and excess_V:
-            if excess_V * self.integral_V > 0.0:
-                self.integral_V -= math.copysign(min(abs(excess_V), abs(self.integral_V)),
-                                                 self.integral_V)
+        self.gains = [1.0 / error_scale, 1.0 / error_change_scale, feedforward_gain,
+                      output_scale_V, integral_gain]
 
 
 class VelocityController:
-    """PFLC + PFAC + mixing: (v_d, w_d, v, w) to saturated (left_V, right_V).
-
-    Mixing is u_l = u_v - u_w, u_r = u_v + u_w (the paper does not print it).
-    Saturation clips each wheel to the supply; the integral parts are
-    unwound by the amount clipped, so they do not wind up at the limit.
-    """
+    """PFLC + PFAC + mixing (fuzzy_wheel_voltages): (v_d, w_d, v, w) to saturated
+    (left_V, right_V). Both loops share one fuzzy system (Table 1)."""
 
     def __init__(self, linear, angular, supply_V):
+        if linear.system is not angular.system or linear.ts != angular.ts:
+            raise ValueError('the PFLC and PFAC share one fuzzy system and sample time')
         self.linear, self.angular = linear, angular
         self.supply_V = supply_V
+        self.ts = linear.ts
+        system = linear.system
+        self._arguments = system.arguments
+        self._mu_r = [0.0] * len(system.rows.abc)
+        self._mu_c = [0.0] * len(system.columns.abc)
+        self._out = [0.0] * system.n_out
+        self.state = [0.0] * 6
         self.saturated = False
         self.resets = 0      # non-finite internal states met (each reset the loops)
-        for loop in (linear, angular):
-            loop.integral_limit_V = supply_V
 
     def reset(self):
-        self.linear.reset()
-        self.angular.reset()
+        self.state = [0.0] * 6
 
     def memory(self):
-        return (self.linear.memory(), self.angular.memory())
+        return tuple(self.state)
 
     def restore(self, memory):
-        self.linear.restore(memory[0])
-        self.angular.restore(memory[1])
+        self.state = list(memory)
 
     def step(self, v_d, w_d, v, w, dt_s=None):
-        u_v = self.linear.step(v_d, v, dt_s)
-        u_w = self.angular.step(w_d, w, dt_s)
-        left, right = u_v - u_w, u_v + u_w
-        if not (math.isfinite(left) and math.isfinite(right)):
-            # Inputs are bounded upstream; should the state still overflow, start again at 0 V.
-            self.reset()
-            self.resets += 1
-            self.saturated = False
-            return 0.0, 0.0
-        s = self.supply_V
-        left_c = -s if left < -s else s if left > s else left
-        right_c = -s if right < -s else s if right > s else right
-        self.saturated = left_c != left or right_c != right
-        if self.saturated:
-            ex_l, ex_r = left - left_c, right - right_c
-            self.linear.unwind(0.5 * (ex_l + ex_r))
-            self.angular.unwind(0.5 * (ex_r - ex_l))
-        return left_c, right_c
+        left, right, self.saturated, reset = fuzzy_wheel_voltages(
+            v_d, w_d, v, w, self.ts if dt_s is None else dt_s, self.ts, self.supply_V, self.state,
+            self.linear.gains, self.angular.gains, *self._arguments, self._mu_r, self._mu_c,
+            self._out)
+        self.resets += reset
+        return left, right

@@ -1,13 +1,11 @@
 """The closed loop of `sim` over many cases at once: `simulate_batch`.
 
 Each case is a RunInputs (scenario, preset, robot the controllers read,
-plant). Cases whose presets share a structure (core.batch_control.
-structure_key) run in lockstep as the lanes of one batch, each lane with
-its own scenario, plant and preset values, sharing no state: numpy arrays,
-stepped by compiled loops over the lanes where numba is installed
-(CompiledBatchPlant, core/batch_kernels.py) and by numpy alone otherwise.
-Each lane's metrics equal the scalar `sim` of the same case (test_batch_sim
-pins this to 1e-6 m, on both paths).
+plant). Cases whose presets share a structure (structure_key) run as the
+lanes of one batch, each lane with its own scenario, plant and preset
+values, sharing no state: per-lane arrays stepped by batch_lanes.run_steps,
+the scalar loop's formulas compiled by numba (sim/compiled.py). Each lane's
+metrics equal the scalar `sim` of the same case (test_batch_sim).
 """
 import math
 import time
@@ -15,15 +13,14 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from hfuzzy_nav.core.batch_control import (BatchDeadReckoning, RefSample, make_batch_steering,
-                                           make_batch_velocity_controller, structure_key)
+from hfuzzy_nav.core.baselines import PurePursuitSteering, path_arrays
+from hfuzzy_nav.core.metrics import tracking_metrics_lanes
 from hfuzzy_nav.core.reference import PathReference, SampledReference
-from hfuzzy_nav.core.batch_metrics import tracking_metrics_batch
+from hfuzzy_nav.sim import batch_lanes
+from hfuzzy_nav.sim.compiled import compiled as compiled_formula
 from hfuzzy_nav.sim.simulate import RunInputs
-from sim_plant.batch_dynamics import BatchPlant
-from sim_plant import batch_dynamics_kernel as plant_kernels
-from sim_plant.batch_encoders import BatchEncoders
-from sim_plant.dynamics import PlantState
+from sim_plant.dynamics import plant_coefficients
+from sim_plant.encoders import NormalStream, encoder_constants
 
 __all__ = ['BatchResult', 'RunInputs', 'simulate_batch', 'saturated_fraction']
 
@@ -42,6 +39,14 @@ class BatchResult:
     def real_time_factor(self):
         """Aggregate simulated seconds per wall second."""
         return self.simulated_s / self.wall_time_s if self.wall_time_s > 0 else None
+
+
+def structure_key(preset):
+    """What lanes of one batch must share: everything but the values."""
+    def system(s):
+        return (len(s.rows.abc), len(s.columns.abc), len(s.centres), s.inference)
+    return (preset.steering_algorithm, preset.velocity_loop_type, preset.odometry_integration,
+            preset.sample_time_s, system(preset.steering_system), system(preset.loop_system))
 
 
 def saturated_fraction(left_V, right_V, supply_V):
@@ -167,88 +172,165 @@ def _check_step(ts, plant_step_s):
     return substeps
 
 
-def run_lanes(cases):
-    """(metrics dicts, saturated fractions) of cases that share a structure."""
+def _system_arrays(systems):
+    """Per-lane arrays of fuzzy systems of one shape, as fuzzy_evaluate reads them:
+    (lo, hi, a, b, c of the rows, lo, hi, a, b, c of the columns, centres)."""
+    out = []
+    for part in ('rows', 'columns'):
+        sets = [getattr(s, part) for s in systems]
+        out += [np.array([ts.lo for ts in sets]), np.array([ts.hi for ts in sets])]
+        out += [np.array([getattr(ts, corner) for ts in sets]) for corner in 'abc']
+    out.append(np.array([s.flat_centres for s in systems]))
+    return out
+
+
+def _steering_arrays(presets, tables, lanes):
+    """What run_steps reads of the steering laws (unused kinds as empty stand-ins)."""
+    kind = {'fuzzy': batch_lanes.STEER_FUZZY, 'kanayama': batch_lanes.STEER_KANAYAMA,
+            'pure_pursuit': batch_lanes.STEER_PURE_PURSUIT}[presets[0].steering_algorithm]
+    fs = [np.zeros(lanes), np.zeros(lanes), np.zeros((lanes, 1)), np.zeros((lanes, 1)),
+          np.zeros((lanes, 1)), 1, np.zeros(lanes), np.zeros(lanes), np.zeros((lanes, 1)),
+          np.zeros((lanes, 1)), np.zeros((lanes, 1)), 1, np.zeros((lanes, 1)), False,
+          np.zeros(lanes), np.zeros(lanes, dtype=np.bool_), np.zeros((lanes, 2))]
+    kanayama = np.zeros((lanes, 3))
+    pp = np.zeros((lanes, 6))
+    pp_paths = np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1))
+    pp_n = np.zeros((lanes, 2), dtype=np.int64)
+    search = 1
+    if kind == batch_lanes.STEER_FUZZY:
+        laws = [p.make_steering() for p in presets]
+        lo, hi, a, b, c, clo, chi, ca, cb, cc, centres = _system_arrays([p.steering_system
+                                                                          for p in presets])
+        fs = [lo, hi, a, b, c, a.shape[1], clo, chi, ca, cb, cc, ca.shape[1], centres,
+              presets[0].steering_system.product,
+              np.array([law.lookahead_m for law in laws], dtype=float),
+              np.array([bool(law.feedforward) for law in laws]),
+              np.array([law.nominal for law in laws], dtype=float)]
+    elif kind == batch_lanes.STEER_KANAYAMA:
+        laws = [p.make_steering() for p in presets]
+        kanayama = np.array([(law.kx, law.ky, law.kth) for law in laws])
+    else:
+        laws = [p.make_steering() for p in presets]
+        pp = np.array([(law.lookahead_time_s, law.min_lookahead_m, law.max_lookahead_m,
+                        law.min_radius_m, law.k_s, law.max_speed) for law in laws])
+        search = laws[0].search_points
+        unique = {id(t): t for t in tables}
+        order = list(unique)
+        arrays = [path_arrays(unique[i].sampled, PurePursuitSteering.SPACING_M) for i in order]
+        width = max(a[0].size for a in arrays)
+        pp_paths = tuple(np.zeros((len(order), width)) for _ in range(3))
+        for g, arr in enumerate(arrays):
+            for dst, src in zip(pp_paths, arr):
+                dst[g, :src.size] = src
+        pp_n = np.array([(arrays[order.index(id(t))][0].size, order.index(id(t)))
+                         for t in tables], dtype=np.int64)
+    return kind, fs, kanayama, pp, pp_paths, pp_n, search
+
+
+def _loop_arrays(presets, robots, lanes):
+    """What run_steps reads of the velocity loops (unused kinds as empty stand-ins)."""
+    supply = np.array([r.supply_voltage_V for r in robots], dtype=float)
+    controllers = [p.make_velocity_controller(r.supply_voltage_V, r.wheel_radius_m,
+                                              r.half_track_m) for p, r in zip(presets, robots)]
+    if presets[0].velocity_loop_type == 'pi':
+        pi = np.array([(c.kp, c.ki, c.kff, c.r, c.b) for c in controllers], dtype=float)
+        vl = [np.zeros(lanes), np.zeros(lanes), np.zeros((lanes, 1)), np.zeros((lanes, 1)),
+              np.zeros((lanes, 1)), 1, np.zeros(lanes), np.zeros(lanes), np.zeros((lanes, 1)),
+              np.zeros((lanes, 1)), np.zeros((lanes, 1)), 1, np.zeros((lanes, 1)), False,
+              np.zeros((lanes, 5)), np.zeros((lanes, 5)), np.zeros((lanes, 6))]
+        return batch_lanes.LOOP_PI, vl, supply, pi, np.zeros((lanes, 2))
+    lo, hi, a, b, c, clo, chi, ca, cb, cc, centres = _system_arrays([p.loop_system
+                                                                      for p in presets])
+    vl = [lo, hi, a, b, c, a.shape[1], clo, chi, ca, cb, cc, ca.shape[1], centres,
+          presets[0].loop_system.product,
+          np.array([ctl.linear.gains for ctl in controllers], dtype=float),
+          np.array([ctl.angular.gains for ctl in controllers], dtype=float),
+          np.zeros((lanes, 6))]
+    return batch_lanes.LOOP_FUZZY, vl, supply, np.zeros((lanes, 5)), np.zeros((lanes, 2))
+
+
+def run_lanes(cases, compiled=True):
+    """(metrics dicts, saturated fractions) of cases that share a structure. With
+    compiled False the lanes run in plain Python (for tests: slow)."""
     presets = [c.preset for c in cases]
     robots = [c.robot for c in cases]
     plants = [c.plant for c in cases]
     ts = presets[0].sample_time_s
     substeps = _check_step(ts, plants[0].plant_step_s)
     tables = [scenario_table(c.scenario, ts) for c in cases]
-    n_lanes = len(cases)
+    lanes = len(cases)
     unique = {id(t): t for t in tables}
     order = list(unique)
     g_of = np.array([order.index(id(t)) for t in tables])
-    n_lane = np.array([t.n for t in tables])
+    n_lane = np.array([t.n for t in tables], dtype=np.int64)
     n_max = int(n_lane.max())
-    # The reference tables of all scenarios, stacked: lane k reads row g_of[k] * n_max + step.
-    ref = np.empty((len(order), n_max, 7))
-    for g, tid in enumerate(order):
-        t = unique[tid]
-        ref[g, :t.n, :5] = t.rows
-        ref[g, t.n:, :5] = t.rows[-1]
-    ref[:, :, 5], ref[:, :, 6] = np.cos(ref[:, :, 2]), np.sin(ref[:, :, 2])
-    ref_flat = [np.ascontiguousarray(ref[:, :, c]).ravel() for c in range(7)]
-    ref_base = g_of * n_max
+    # The reference tables of all scenarios stacked: lane k reads row ref_row[k] + step.
+    ref = np.concatenate([unique[i].rows for i in order])
+    starts = np.concatenate([[0], np.cumsum([unique[i].n for i in order])[:-1]])
+    ref_row = starts[g_of].astype(np.int64)
     position = np.array([t.position_mode for t in tables])
-    all_position, any_position = bool(position.all()), bool(position.any())
 
-    poses = [c.scenario.initial_pose for c in cases]
-    cls = plant_kernels.CompiledBatchPlant if plant_kernels.AVAILABLE else BatchPlant
-    plant = cls(plants, [PlantState(x_m=p[0], y_m=p[1], theta_rad=p[2]) for p in poses])
-    encoders = BatchEncoders(plants)
-    odom = BatchDeadReckoning([r.wheel_radius_m for r in robots], [r.half_track_m for r in robots],
-                              presets[0].odometry_integration, [p[0] for p in poses],
-                              [p[1] for p in poses], [p[2] for p in poses])
-    steering = make_batch_steering(presets, [t.sampled for t in tables]) if any_position else None
-    supply = np.array([r.supply_voltage_V for r in robots])
-    velocity = make_batch_velocity_controller(presets, supply, [r.wheel_radius_m for r in robots],
-                                              [r.half_track_m for r in robots])
-    logs = np.empty((5, n_lanes, n_max))      # lane-major: the metrics read rows
-    block = np.empty((LOG_BLOCK, 5, n_lanes))  # step-major, moved into logs a block at a time
-    sat_count = np.zeros(n_lanes)
-    for k in range(n_max):
-        left, right = encoders.read(plant.left_wheel_rad, plant.right_wheel_rad)
-        v_m, w_m = odom.update(left, right, ts)
-        at = ref_base + k
-        r = RefSample(*(arr.take(at) for arr in ref_flat))
-        if steering is not None:
-            v_d, w_d = steering.command(odom, r)
-            if not all_position:
-                v_d, w_d = np.where(position, v_d, r.v), np.where(position, w_d, r.w)
-        else:
-            v_d, w_d = r.v, r.w
-        u_l, u_r = velocity.step(v_d, w_d, v_m, w_m)
-        row = block[k % LOG_BLOCK]
-        row[0], row[1], row[2], row[3], row[4] = (plant.x_m, plant.y_m, plant.theta_rad,
-                                                  plant.v_mps, plant.w_radps)
-        if k % LOG_BLOCK == LOG_BLOCK - 1 or k == n_max - 1:
-            k0 = k - k % LOG_BLOCK
-            logs[:, :, k0:k + 1] = block[:k + 1 - k0].transpose(1, 2, 0)
-        at_supply = (np.abs(u_l) >= supply) | (np.abs(u_r) >= supply)
-        sat_count += at_supply & (k < n_lane)
-        plant.step(u_l, u_r, substeps=substeps)
-    metrics = [None] * n_lanes
+    plant_c = np.array([_coefficients(p) for p in plants])
+    plant_s = np.zeros((lanes, 10))
+    plant_s[:, 1:4] = [c.scenario.initial_pose for c in cases]
+    enc = np.array([encoder_constants(p) for p in plants], dtype=float)
+    noisy = np.nonzero(enc[:, 1] != 0.0)[0]
+    streams = {k: NormalStream(plants[k].random_seed) for k in noisy}
+    normals = np.zeros((lanes, NormalStream.BLOCK))
+    odom = np.zeros((lanes, batch_lanes.ODOM_COLUMNS))
+    odom[:, :3] = [c.scenario.initial_pose for c in cases]
+    exact = presets[0].odometry_integration == 'exact_arc'
+    steer_kind, fs, kanayama, pp, pp_paths, pp_n, search = _steering_arrays(presets, tables, lanes)
+    pp_last = np.zeros(lanes, dtype=np.int64)
+    loop_kind, vl, supply, pi, pi_integral = _loop_arrays(presets, robots, lanes)
+    width = max(fs[2].shape[1], fs[8].shape[1], vl[2].shape[1], vl[8].shape[1])
+    mu_r, mu_c, out = np.zeros(width), np.zeros(width), np.zeros(2)
+    logs = np.empty((batch_lanes.LOG_COLUMNS, lanes, n_max))
+    sat_count = np.zeros(lanes, dtype=np.int64)
+    run = compiled_formula(batch_lanes.run_steps) if compiled else batch_lanes.run_steps
+    per_block = NormalStream.BLOCK // 2      # control steps per block of encoder noise
+    r = np.array([rb.wheel_radius_m for rb in robots], dtype=float)
+    b = np.array([rb.half_track_m for rb in robots], dtype=float)
+    for k0 in range(0, n_max, per_block):
+        k1 = min(n_max, k0 + per_block)
+        for k in noisy:
+            normals[k] = streams[k].block()
+        run(k0, k1, lanes, ts, substeps, exact, plant_c, plant_s, enc[:, 0].copy(),
+            enc[:, 1].copy(), normals, 0, r, b, odom, ref, ref_row, n_lane, position,
+            steer_kind, *fs, kanayama, pp, *pp_paths, pp_n, pp_last, search,
+            loop_kind, *vl, supply, pi, pi_integral, mu_r, mu_c, out, logs, 0, sat_count,
+            n_lane)
+    metrics = [None] * lanes
     for g, tid in enumerate(order):
         t = unique[tid]
-        lanes = np.nonzero(g_of == g)[0]
-        if lanes.size == n_lanes:       # one scenario: views, no copies
-            x, y, th, v, w = (logs[c, :, :t.n] for c in range(5))
-        else:
-            x, y, th, v, w = (logs[c, lanes, :t.n] for c in range(5))
-        for lane, m in zip(lanes, tracking_metrics_batch(t.times, x, y, th, v, w, t.sampled)):
+        idx = np.nonzero(g_of == g)[0]
+        x, y, th, v, w = (logs[c, idx, :t.n] for c in range(batch_lanes.LOG_COLUMNS))
+        for lane, m in zip(idx, tracking_metrics_lanes(t.times, x, y, th, v, w, t.sampled)):
             metrics[lane] = m
     return metrics, sat_count / n_lane
 
 
+_COEFFICIENTS = {}
+
+
+def _coefficients(plant):
+    """plant_coefficients, once per robot description (lanes often share one)."""
+    key = id(plant)
+    if key not in _COEFFICIENTS:
+        if len(_COEFFICIENTS) > 4096:
+            _COEFFICIENTS.clear()
+        _COEFFICIENTS[key] = (plant, plant_coefficients(plant))
+    return _COEFFICIENTS[key][1]
+
+
 def warm_kernels():
-    """One tiny run, so that the compiled kernels it uses are loaded (or compiled
-    and cached) in this process and in every process forked from it."""
+    """One tiny run of each structure, so that the compiled formulas are loaded
+    (or compiled and cached) in this process and in every process forked from it."""
     import dataclasses
     from hfuzzy_nav.core.presets import load_preset
     from hfuzzy_nav.core.scenarios import load_scenario
     from hfuzzy_nav.core.robot import load_robot
-    sc = load_scenario('s_curve')
-    sc = dataclasses.replace(sc, duration_s=0.05)
+    sc = dataclasses.replace(load_scenario('s_curve'), duration_s=0.05)
     robot = load_robot()
-    run_lanes([RunInputs(sc, load_preset('paper'), robot, robot)] * 2)
+    for name in ('paper', 'kanayama', 'pure_pursuit'):
+        run_lanes([RunInputs(sc, load_preset(name), robot, robot)] * 2)
