@@ -4,8 +4,10 @@ from setuptools import setup
 
 PACKAGE = 'hfuzzy_nav'
 # Layers, lowest first (test_layers.py): core; bags (the file format); ros (the nodes);
-# what a user runs: sim, studies, sysid, launching, reports; then cli.
-SUBPACKAGES = ('core', 'bags', 'ros', 'sim', 'studies', 'sysid', 'launching', 'reports')
+# what a user runs: sim, studies, sysid, launching, reports; then cli (one module per
+# command, cli/bench one per benchmark).
+SUBPACKAGES = ('core', 'bags', 'ros', 'sim', 'studies', 'sysid', 'launching', 'reports', 'cli',
+               'cli.bench')
 
 
 setup(

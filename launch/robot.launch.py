@@ -26,7 +26,7 @@ DESCRIPTIONS = {
                         'divisor without a battery_state (required)',
     'left_joint': 'JointState name of the left wheel (required)',
     'right_joint': 'JointState name of the right wheel (required)',
-    'controller_preset': 'paper, enhanced, kanayama, pure_pursuit or a preset .yaml',
+    'controller': graph.CONTROLLER.description,
     'namespace': 'namespace of the robot',
     'params_file': 'ROS parameter file (empty: the schema defaults, cautious limits)',
     'cmd_vel_stamped': 'true: cmd_vel is TwistStamped (Jazzy diff_drive_controller)',

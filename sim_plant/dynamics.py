@@ -43,9 +43,7 @@ class PlantState:
 
 def continuous_model(robot):
     """(A, B) of z' = A z + B q, z = [v, w, i_l, i_r, s, theta],
-    q = [u_l, u_r, F_n, T_n] (voltages, then nonlinear force and torque).
-    `robot` may also be a RobotStack: then A, B are (6, 6, N) and (6, 4, N), the
-    same numbers per robot (elementwise, in the same order)."""
+    q = [u_l, u_r, F_n, T_n] (voltages, then nonlinear force and torque)."""
     r, b = robot.wheel_radius_m, robot.half_track_m
     m1 = robot.total_mass_kg + 2.0 * robot.wheel_axle_inertia_kgm2 / r ** 2
     m2 = robot.total_inertia_kgm2 + 2.0 * b ** 2 * robot.wheel_axle_inertia_kgm2 / r ** 2
@@ -60,8 +58,7 @@ def continuous_model(robot):
     # Wheel speeds as rows over (v, w): phi_l' = rho_l (v - b w), phi_r' = rho_r (v + b w).
     pl = np.array([rho_l, -rho_l * b])
     pr = np.array([rho_r, rho_r * b])
-    lanes = np.shape(r)
-    a = np.zeros((6, 6) + lanes)
+    a = np.zeros((6, 6))
     # Wheel torques tau = r_g K i - c_v phi'; F = beta (tau_l + tau_r), T = beta b (tau_r - tau_l).
     a[0, :2] = -beta * cv * (pl + pr) / m1
     a[0, 2], a[0, 3] = beta * kl / m1, beta * kr / m1
@@ -73,7 +70,7 @@ def continuous_model(robot):
     a[3, 3] = -rr / lr
     a[4, 0] = 1.0
     a[5, 1] = 1.0
-    bm = np.zeros((6, 4) + lanes)
+    bm = np.zeros((6, 4))
     bm[2, 0], bm[3, 1] = 1.0 / ll, 1.0 / lr
     bm[0, 2], bm[1, 3] = 1.0 / m1, 1.0 / m2
     return a, bm
@@ -96,10 +93,9 @@ def _scipy_openblas():
 
 @contextlib.contextmanager
 def _one_blas_thread():
-    """scipy's OpenBLAS on one thread. The result then does not hang on the thread
-    count: with 2 threads on an AVX2 machine the 14x14 products of expm split and
-    round differently (4e-19 here) from 1 thread. And it is faster: with both cores
-    busy, a second thread made each expm take ~8 ms instead of ~40 us (measured)."""
+    """scipy's OpenBLAS on one thread, so that the result does not depend on the
+    thread count (threads split expm's 14x14 products and may round them
+    differently), and a busy machine does not slow a tiny product down."""
     lib = _scipy_openblas()
     before = lib.scipy_openblas_get_num_threads() if lib is not None else None
     if lib is not None:
@@ -113,18 +109,22 @@ def _one_blas_thread():
 
 def discretise(a, bm, step_s):
     """Phi, Gamma0, Gamma1 of z(h) = Phi z0 + Gamma0 q0 + Gamma1 (q1 - q0)
-    for an input q linear over the step. With a trailing lane axis on a and bm
-    (continuous_model of a RobotStack), (N, ...) stacks from one stacked expm,
-    equal bit for bit to N separate calls."""
-    n, m = bm.shape[:2]
-    lanes = bm.shape[2:]
-    big = np.zeros((n + 2 * m, n + 2 * m) + lanes)
+    for an input q linear over the step (one expm of the augmented matrix)."""
+    n, m = bm.shape
+    big = np.zeros((n + 2 * m, n + 2 * m))
     big[:n, :n] = a * step_s
     big[:n, n:n + m] = bm * step_s
-    big[n:n + m, n + m:] = np.eye(m).reshape((m, m) + (1,) * len(lanes))
+    big[n:n + m, n + m:] = np.eye(m)
     with _one_blas_thread():
-        e = expm(np.moveaxis(big, (0, 1), (-2, -1)) if lanes else big)
-    return e[..., :n, :n], e[..., :n, n:n + m], e[..., :n, n + m:]
+        e = expm(big)
+    return e[:n, :n], e[:n, n:n + m], e[:n, n + m:]
+
+
+@formula
+def saturating_tanh(z):
+    """math.tanh(z), with the +-1 it rounds to beyond |z| = 22 taken without the
+    call (most Coulomb arguments: a wheel turning at all saturates it)."""
+    return 1.0 if z >= 22.0 else -1.0 if z <= -22.0 else math.tanh(z)
 
 
 @formula
@@ -138,8 +138,8 @@ def nonlinear_inputs(v, w, theta, t, half_track_m, rho_l, rho_r, beta, mcd, coul
     torque = -mcd * w * v
     if coulomb_Nm != 0.0:
         b = half_track_m
-        cl = coulomb_Nm * math.tanh(rho_l * (v - b * w) / coulomb_eps_radps)
-        cr = coulomb_Nm * math.tanh(rho_r * (v + b * w) / coulomb_eps_radps)
+        cl = coulomb_Nm * saturating_tanh(rho_l * (v - b * w) / coulomb_eps_radps)
+        cr = coulomb_Nm * saturating_tanh(rho_r * (v + b * w) / coulomb_eps_radps)
         force -= beta * (cl + cr)
         torque -= beta * b * (cr - cl)
     if slope_force_N != 0.0:
@@ -154,14 +154,15 @@ def nonlinear_inputs(v, w, theta, t, half_track_m, rho_l, rho_r, beta, mcd, coul
 
 
 @formula
-def plant_step(c, t, x, y, th, v, w, il, ir, lw, rw, left_V, right_V, left_end_V, right_end_V,
-               ramp):
-    """One plant step of eqs 13-18: the linear part exactly, z1 = Phi z0 + G0 q0
+def plant_steps(c, substeps, t, x, y, th, v, w, il, ir, lw, rw, left_V, right_V, left_end_V,
+                right_end_V, ramp):
+    """`substeps` plant steps of eqs 13-18, each: the linear part exactly, z1 = Phi z0 + G0 q0
     (+ G1 (q1 - q0) for the voltage ramped to the end voltages when `ramp`), the
     nonlinear inputs by a predictor-corrector pass (taken linear between the
     start and the predicted end), the position along the step's arc and the
     wheel angles from the distance and turn. c: the coefficients of
-    plant_coefficients(). Returns the new (t, x, y, theta, v, w, i_l, i_r,
+    plant_coefficients(). The voltages are held over the substeps (ramped only
+    with ramp and one substep). Returns the new (t, x, y, theta, v, w, i_l, i_r,
     left wheel angle, right wheel angle)."""
     (p00, p01, p02, p03, p05, p10, p11, p12, p13, p15, p20, p21, p22, p23, p25,
      p30, p31, p32, p33, p35, p40, p41, p42, p43, p45, p50, p51, p52, p53, p55,
@@ -171,44 +172,46 @@ def plant_step(c, t, x, y, th, v, w, il, ir, lw, rw, left_V, right_V, left_end_V
      h30, h31, h32, h33, h40, h41, h42, h43, h50, h51, h52, h53,
      b, rho_l, rho_r, beta, mcd, coulomb, eps, slope_f, slope_t, downhill,
      dist_f, dist_t, omega, supply, h) = c
-    ul = -supply if left_V < -supply else supply if left_V > supply else left_V
-    ur = -supply if right_V < -supply else supply if right_V > supply else right_V
-    f0, t0 = nonlinear_inputs(v, w, th, t, b, rho_l, rho_r, beta, mcd, coulomb, eps, slope_f,
-                              slope_t, downhill, dist_f, dist_t, omega)
-    v1 = p00 * v + p01 * w + p02 * il + p03 * ir + p05 * th + g00 * ul + g01 * ur + g02 * f0 + g03 * t0
-    w1 = p10 * v + p11 * w + p12 * il + p13 * ir + p15 * th + g10 * ul + g11 * ur + g12 * f0 + g13 * t0
-    il1 = p20 * v + p21 * w + p22 * il + p23 * ir + p25 * th + g20 * ul + g21 * ur + g22 * f0 + g23 * t0
-    ir1 = p30 * v + p31 * w + p32 * il + p33 * ir + p35 * th + g30 * ul + g31 * ur + g32 * f0 + g33 * t0
-    ds = p40 * v + p41 * w + p42 * il + p43 * ir + p45 * th + g40 * ul + g41 * ur + g42 * f0 + g43 * t0
-    th1 = p50 * v + p51 * w + p52 * il + p53 * ir + p55 * th + g50 * ul + g51 * ur + g52 * f0 + g53 * t0
-    if ramp:
-        le, re = left_end_V, right_end_V
-        dl = (-supply if le < -supply else supply if le > supply else le) - ul
-        dr = (-supply if re < -supply else supply if re > supply else re) - ur
-        v1 += h00 * dl + h01 * dr
-        w1 += h10 * dl + h11 * dr
-        il1 += h20 * dl + h21 * dr
-        ir1 += h30 * dl + h31 * dr
-        ds += h40 * dl + h41 * dr
-        th1 += h50 * dl + h51 * dr
-    f1, t1 = nonlinear_inputs(v1, w1, th1, t + h, b, rho_l, rho_r, beta, mcd, coulomb, eps,
-                              slope_f, slope_t, downhill, dist_f, dist_t, omega)
-    df, dt = f1 - f0, t1 - t0
-    v1 += h02 * df + h03 * dt
-    w1 += h12 * df + h13 * dt
-    il1 += h22 * df + h23 * dt
-    ir1 += h32 * df + h33 * dt
-    ds += h42 * df + h43 * dt
-    th1 += h52 * df + h53 * dt
-    dth = th1 - th
-    half = 0.5 * dth
-    chord = math.sin(half) / half if abs(half) > 1e-9 else 1.0
-    heading = th + half
-    x += ds * chord * math.cos(heading)
-    y += ds * chord * math.sin(heading)
-    lw += rho_l * (ds - b * dth)
-    rw += rho_r * (ds + b * dth)
-    return t + h, x, y, th1, v1, w1, il1, ir1, lw, rw
+    for _ in range(substeps):
+        ul = -supply if left_V < -supply else supply if left_V > supply else left_V
+        ur = -supply if right_V < -supply else supply if right_V > supply else right_V
+        f0, t0 = nonlinear_inputs(v, w, th, t, b, rho_l, rho_r, beta, mcd, coulomb, eps,
+                                  slope_f, slope_t, downhill, dist_f, dist_t, omega)
+        v1 = p00 * v + p01 * w + p02 * il + p03 * ir + p05 * th + g00 * ul + g01 * ur + g02 * f0 + g03 * t0
+        w1 = p10 * v + p11 * w + p12 * il + p13 * ir + p15 * th + g10 * ul + g11 * ur + g12 * f0 + g13 * t0
+        il1 = p20 * v + p21 * w + p22 * il + p23 * ir + p25 * th + g20 * ul + g21 * ur + g22 * f0 + g23 * t0
+        ir1 = p30 * v + p31 * w + p32 * il + p33 * ir + p35 * th + g30 * ul + g31 * ur + g32 * f0 + g33 * t0
+        ds = p40 * v + p41 * w + p42 * il + p43 * ir + p45 * th + g40 * ul + g41 * ur + g42 * f0 + g43 * t0
+        th1 = p50 * v + p51 * w + p52 * il + p53 * ir + p55 * th + g50 * ul + g51 * ur + g52 * f0 + g53 * t0
+        if ramp:
+            le, re = left_end_V, right_end_V
+            dl = (-supply if le < -supply else supply if le > supply else le) - ul
+            dr = (-supply if re < -supply else supply if re > supply else re) - ur
+            v1 += h00 * dl + h01 * dr
+            w1 += h10 * dl + h11 * dr
+            il1 += h20 * dl + h21 * dr
+            ir1 += h30 * dl + h31 * dr
+            ds += h40 * dl + h41 * dr
+            th1 += h50 * dl + h51 * dr
+        f1, t1 = nonlinear_inputs(v1, w1, th1, t + h, b, rho_l, rho_r, beta, mcd, coulomb,
+                                  eps, slope_f, slope_t, downhill, dist_f, dist_t, omega)
+        df, dt = f1 - f0, t1 - t0
+        v1 += h02 * df + h03 * dt
+        w1 += h12 * df + h13 * dt
+        il1 += h22 * df + h23 * dt
+        ir1 += h32 * df + h33 * dt
+        ds += h42 * df + h43 * dt
+        th1 += h52 * df + h53 * dt
+        dth = th1 - th
+        half = 0.5 * dth
+        chord = math.sin(half) / half if abs(half) > 1e-9 else 1.0
+        heading = th + half
+        x += ds * chord * math.cos(heading)
+        y += ds * chord * math.sin(heading)
+        lw += rho_l * (ds - b * dth)
+        rw += rho_r * (ds + b * dth)
+        t, th, v, w, il, ir = t + h, th1, v1, w1, il1, ir1
+    return t, x, y, th, v, w, il, ir, lw, rw
 
 
 PLANT_COEFFICIENTS = 93    # the length of plant_coefficients()
@@ -258,16 +261,18 @@ class DiffDrivePlant:
         """(F_n, T_n): the Cbar terms, Coulomb friction, slope and disturbance."""
         return nonlinear_inputs(v, w, theta, t, *self._nonlinear)
 
-    def step(self, left_V, right_V, left_end_V=None, right_end_V=None):
-        """Advance one plant step with the voltages (saturated to the supply);
-        with end voltages given, the voltage ramps linearly over the step."""
+    def step(self, left_V, right_V, left_end_V=None, right_end_V=None, substeps=1):
+        """Advance `substeps` plant steps with the voltages (saturated to the supply)
+        held; with end voltages given (one step), the voltage ramps over the step."""
         st = self.state
         ramp = left_end_V is not None or right_end_V is not None
+        if ramp and substeps != 1:
+            raise ValueError('a voltage ramp spans one plant step')
         (st.t_s, st.x_m, st.y_m, st.theta_rad, st.v_mps, st.w_radps, st.left_A, st.right_A,
-         st.left_wheel_rad, st.right_wheel_rad) = plant_step(
-            self.coefficients, st.t_s, st.x_m, st.y_m, st.theta_rad, st.v_mps, st.w_radps,
-            st.left_A, st.right_A, st.left_wheel_rad, st.right_wheel_rad, left_V, right_V,
-            left_V if left_end_V is None else left_end_V,
+         st.left_wheel_rad, st.right_wheel_rad) = plant_steps(
+            self.coefficients, substeps, st.t_s, st.x_m, st.y_m, st.theta_rad, st.v_mps,
+            st.w_radps, st.left_A, st.right_A, st.left_wheel_rad, st.right_wheel_rad, left_V,
+            right_V, left_V if left_end_V is None else left_end_V,
             right_V if right_end_V is None else right_end_V, ramp)
         return st
 

@@ -168,12 +168,12 @@ def sample_inputs(oracle, n=10_000, seed=2005):
 
 def fuzzy_differences(system, oracle, rows, columns):
     """{output: max |engine - oracle|} over the inputs, for the engine's scalar
-    path (`evaluate`) and its batch path (`evaluate_batch`) alike; `system` is
+    path (`evaluate`) and its batch path (`evaluate_many`) alike; `system` is
     the engine's FuzzySystem, called with the oracle's (row, column) order."""
     if list(system.outputs) != oracle.outputs:
         raise AssertionError(f'outputs differ: engine {system.outputs}, oracle {oracle.outputs}')
     want = oracle.evaluate(rows, columns)
-    batch = system.evaluate_batch(rows, columns)
+    batch = system.evaluate_many(rows, columns)
     scalar = np.array([system.evaluate(r, c) for r, c in zip(rows, columns)]).T
     out = {}
     for name, w, b, s in zip(oracle.outputs, want, batch, scalar):

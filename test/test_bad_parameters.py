@@ -27,7 +27,7 @@ def start_with(tmp_path, module, params_text):
      '/**:\n  ros__parameters:\n    steering.inputs.d_e.terms.PS: [0.5, 0.2, 0.4]\n',
      'steering.inputs.d_e.terms.PS'),
     ('hfuzzy_nav.ros.fuzzy_steering',
-     '/**:\n  ros__parameters:\n    controller_preset: fastest\n', 'controller_preset'),
+     '/**:\n  ros__parameters:\n    controller: fastest\n', 'parameter controller'),
     ('hfuzzy_nav.ros.diff_drive_sim',
      '/**:\n  ros__parameters:\n    left_motor.armature_resistance_ohm: 0.0\n',
      'left_motor.armature_resistance_ohm'),
@@ -82,5 +82,5 @@ def test_a_typo_in_robot_yaml_stops_the_nodes_that_read_it(tmp_path, monkeypatch
 
 def test_an_unknown_preset_names_the_parameter(tmp_path):
     code, out = start_with(tmp_path, 'hfuzzy_nav.ros.fuzzy_steering',
-                           '/**:\n  ros__parameters:\n    controller_preset: papr\n')
-    assert code == 2 and 'parameter controller_preset: papr: unknown controller' in out, out
+                           '/**:\n  ros__parameters:\n    controller: papr\n')
+    assert code == 2 and 'parameter controller: papr: unknown controller' in out, out

@@ -1,16 +1,15 @@
-"""The batch simulator's lanes equal scalar `sim` runs of the same cases:
-every built-in scenario, both fuzzy presets (and the baselines), three
-perturbed plants, all in one mixed batch; with the compiled kernels and
-with the numpy paths alone."""
+"""The batch simulator's lanes equal scalar `sim` runs of the same cases to
+1e-9 on every metric: every built-in scenario, the fuzzy presets and the
+baselines, three perturbed plants, in mixed batches. Both run the same
+formulas, so this checks the compiler and the batch's bookkeeping (which
+lane reads which row), not a second copy of the equations."""
 import math
 
 import numpy as np
 import pytest
 
-from hfuzzy_nav.core import batch_kernels as core_kernels
 from hfuzzy_nav.core.scenarios import builtin_scenarios
-from sim_plant import batch_dynamics_kernel as plant_kernels
-from hfuzzy_nav.sim.batch_sim import saturated_fraction, simulate_batch
+from hfuzzy_nav.sim.batch_sim import run_lanes, saturated_fraction, simulate_batch
 from hfuzzy_nav.sim.simulate import LOG_COLUMNS, load_run_inputs, simulate
 
 PLANTS = {
@@ -44,7 +43,7 @@ def compare(cases):
         s = run.metrics
         where = f'{sc} / {pr} / {plant}'
         for key in METRES + OTHERS:
-            assert m[key] == pytest.approx(s[key], abs=1e-6), (where, key, m[key], s[key])
+            assert m[key] == pytest.approx(s[key], abs=1e-9), (where, key, m[key], s[key])
             worst = max(worst, abs(m[key] - s[key]))
         if s['settling_time_s'] is None:
             assert m['settling_time_s'] is None, where
@@ -61,12 +60,19 @@ def test_fuzzy_lanes_equal_scalar_runs():
     print(f'\nworst difference over every metric: {worst:.3g}')
 
 
-def test_the_numpy_paths_equal_scalar_runs(monkeypatch):
-    """Without numba (or with HFUZZY_NAV_COMPILED=0): the numpy plant, fuzzy
-    systems, dead reckoning and metrics in the loop instead of the kernels."""
-    monkeypatch.setattr(core_kernels, 'AVAILABLE', False)
-    monkeypatch.setattr(plant_kernels, 'AVAILABLE', False)
-    compare(cases_for(('enhanced',)))
+def test_plain_python_lanes_equal_the_compiled_ones():
+    """run_steps in plain Python (slow, so a short run) gives the compiled lanes'
+    numbers exactly: the compiled code is the formulas' own."""
+    import dataclasses
+    cases = []
+    for preset in ('enhanced', 'kanayama', 'pure_pursuit'):
+        for sets in PLANTS.values():
+            inputs = load_run_inputs('left_turn', preset, sets)
+            cases.append(dataclasses.replace(
+                inputs, scenario=dataclasses.replace(inputs.scenario, duration_s=0.6)))
+    for part in (cases[:3], cases[3:6], cases[6:]):
+        (plain, plain_sat), (fast, fast_sat) = run_lanes(part, compiled=False), run_lanes(part)
+        assert plain == fast and plain_sat.tolist() == fast_sat.tolist()
 
 
 def test_baseline_lanes_equal_scalar_runs():
@@ -87,12 +93,9 @@ def test_lanes_may_differ_in_preset_values():
     compare(cases)
 
 
-@pytest.mark.skipif(not (core_kernels.AVAILABLE and plant_kernels.AVAILABLE),
-                    reason='numba is not installed')
-def test_with_the_kernels_a_lane_does_not_depend_on_its_batch_mates():
+def test_a_lane_does_not_depend_on_its_batch_mates():
     """Every metric of a lane alone equals, bit for bit, the same lane among others
-    (other scenarios, plants and preset values; numpy alone picks some series per
-    batch, which moves lanes by a rounding)."""
+    (other scenarios, plants and preset values)."""
     cases = [c[-1] for c in cases_for(('enhanced',))]
     together = simulate_batch(cases + [load_run_inputs('s_curve', 'enhanced',
                                                        ['steering.lookahead_m=0.2'])])
@@ -124,11 +127,7 @@ def test_worker_processes_give_the_same_lanes():
              for s in ([], ['plant.payload_kg=30'])]
     one = simulate_batch(cases)
     two = simulate_batch(cases, workers=2)
-    # Other batch sizes take other linear-algebra paths in the plant: rounding apart.
-    for a, b in zip(one.metrics, two.metrics):
-        assert a.keys() == b.keys()
-        for key, value in a.items():
-            assert value == (None if value is None else pytest.approx(b[key], abs=1e-12)), key
+    assert one.metrics == two.metrics
     assert list(two.saturated_fraction) == list(one.saturated_fraction)
 
 
@@ -152,5 +151,5 @@ def test_distinct_plants_in_any_order_split_any_way_equal_scalar_runs():
     result = simulate_batch(cases, max_lanes=2, workers=2)
     for case, m in zip(cases, result.metrics):
         s = simulate(case).metrics
-        for key in METRES:
-            assert m[key] == pytest.approx(s[key], abs=1e-6), (case.scenario.name, key)
+        for key in METRES + OTHERS:
+            assert m[key] == pytest.approx(s[key], abs=1e-9), (case.scenario.name, key)

@@ -1,7 +1,12 @@
 """`hfuzzy-nav sim` and `plant` from the command line: outputs, and one-line
-errors with a non-zero exit on bad input."""
+errors with a non-zero exit on bad input. The parser: one module per command,
+one name for the controller preset (`--controller`), help texts from one place
+(the preset files, the schema's descriptions), and a fast `--help`."""
+import argparse
+import ast
 import csv
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -97,3 +102,131 @@ def test_robot_overrides_reach_the_controllers_and_plant_overrides_only_the_plan
     assert base.returncode == both.returncode == plant.returncode == 0, plant.stderr
     a, b, c = (json.loads((tmp_path / f'{n}.json').read_text())['max_position_error_m'] for n in 'abc')
     assert len({a, b, c}) == 3
+
+
+# ---------------------------------------------------------------- the parser, one module per command
+
+PRESET_FILES = sorted(p.stem for p in (ROOT / 'config' / 'controllers').glob('*.yaml'))
+# Options (and positionals) that set a node parameter: (command, flag or dest) -> (node, parameter).
+SCHEMA_BACKED = {
+    ('sim', 'scenario'): ('path_publisher', 'scenario'),
+    ('launch', 'scenario'): ('path_publisher', 'scenario'),
+    ('launch', '--rate'): ('diff_drive_sim', 'real_time_factor'),
+    ('excite', '--profile'): ('excitation', 'profile'),
+    ('excite', '--amplitude-V'): ('excitation', 'amplitude_V'),
+    ('excite', '--duration'): ('excitation', 'duration_s'),
+}
+WITH_CONTROLLER = {'sim', 'launch', 'surface', 'tune', 'bench sensitivity'}
+
+
+def parsers(parser=None, path=()):
+    """(command path, parser) of the parser and every sub-parser under it."""
+    from hfuzzy_nav.cli import build_parser
+    parser = parser or build_parser()
+    yield path, parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for name, sub in action.choices.items():
+                yield from parsers(sub, path + (name,))
+
+
+def options():
+    """(command, option name: its first flag or its dest, action) of every command."""
+    for path, parser in parsers():
+        for action in parser._actions:
+            if not isinstance(action, (argparse._SubParsersAction, argparse._HelpAction)):
+                yield ' '.join(path), (action.option_strings or [action.dest])[0], action
+
+
+def flat_help(parser):
+    return ' '.join(parser.format_help().split())
+
+
+def test_the_preset_files_are_the_built_in_presets():
+    from hfuzzy_nav.core.presets import BUILTIN_PRESETS
+    assert 'paper_fitted' in PRESET_FILES and set(PRESET_FILES) == set(BUILTIN_PRESETS)
+
+
+def test_every_controller_option_names_every_preset_file():
+    from hfuzzy_nav.ros import graph
+    found = {command: action for command, flag, action in options() if flag == '--controller'}
+    assert set(found) == WITH_CONTROLLER
+    screens = dict((' '.join(path), flat_help(p)) for path, p in parsers())
+    for command, action in found.items():
+        assert action.help == graph.CONTROLLER.description and action.default == 'paper', command
+        for name in PRESET_FILES:
+            assert re.search(rf'\b{name}\b', action.help), (command, name)
+            assert re.search(rf'\b{name}\b', screens[command]), (command, name)
+
+
+def test_one_name_for_the_preset_option():
+    flags = {f for _, _, action in options() for f in action.option_strings}
+    assert not flags & {'--preset', '--config'}
+    assert parsed('tune', '--controller', 'enhanced').controller == 'enhanced'
+    with pytest.raises(SystemExit):
+        parsed('tune', '--preset', 'enhanced')
+
+
+def parsed(*argv):
+    from hfuzzy_nav.cli import build_parser
+    return build_parser().parse_args(list(argv))
+
+
+def test_options_that_set_a_parameter_take_its_schema_description():
+    from hfuzzy_nav.ros import graph
+    actions = {(command, flag): action for command, flag, action in options()}
+    for (command, flag), (node, name) in SCHEMA_BACKED.items():
+        param = graph.node(node).schema.by_name[name]
+        assert actions[command, flag].help == param.description, (command, flag)
+        assert actions[command, flag].parameter is param
+    backed = {key for key, action in actions.items() if getattr(action, 'parameter', None)}
+    assert backed == set(SCHEMA_BACKED) | {(c, '--controller') for c in WITH_CONTROLLER}
+    assert actions['excite', '--profile'].choices == graph.node('excitation').schema.by_name['profile'].choices
+
+
+def test_the_help_screens_add_the_schema_default_and_range():
+    screens = dict((' '.join(path), flat_help(p)) for path, p in parsers())
+    assert "(and no more than supply_voltage_V) (default: the node's, 3 V; range (0, 24])" in screens['excite']
+    assert "(default: the node's, steps)" in screens['excite']
+    assert 'per wall second (with publish_clock) (default 1; range [0.05, 100])' in screens['launch']
+    assert 'a path to a preset .yaml (default paper)' in screens['tune']
+
+
+def test_every_command_is_a_module_with_its_arguments_and_run():
+    from hfuzzy_nav import cli
+    from hfuzzy_nav.cli import bench
+    for path, parser in parsers():
+        table = {(): cli.VERBS, ('bench',): bench.SUBCOMMANDS}.get(path)
+        if table is None:
+            continue
+        sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+        assert list(sub.choices) == list(table), path
+        for name, module in table.items():
+            assert module.__name__.rsplit('.', 1)[-1] == name
+            assert module.HELP and callable(module.add_arguments) and callable(module.run)
+
+
+def test_bench_tuned_names_the_controllers_it_tunes():
+    from hfuzzy_nav.cli.bench import tuned
+    from hfuzzy_nav.studies.tuned_comparison import CONTROLLERS
+    assert all(re.search(rf'\b{c}\b', tuned.HELP) for c in CONTROLLERS)
+
+
+def test_the_help_imports_nothing_heavy():
+    code = ('import sys\nfrom test_cli import parsers\n'
+            'for _, p in parsers(): p.format_help()\n'
+            "print(sorted(m for m in ('numpy', 'numba', 'scipy', 'rclpy', 'matplotlib') if m in sys.modules))")
+    out = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                         cwd=ROOT / 'test', timeout=60)
+    assert out.returncode == 0 and out.stdout.strip() == '[]', out.stdout + out.stderr
+    top = cli('--help')
+    assert top.returncode == 0 and all(f' {v} ' in top.stdout for v in ('sim', 'bench', 'identify'))
+
+
+def test_setup_installs_every_package_of_the_tree():
+    tree = ast.parse((ROOT / 'setup.py').read_text())
+    subpackages = next(ast.literal_eval(n.value) for n in tree.body if isinstance(n, ast.Assign)
+                       and getattr(n.targets[0], 'id', None) == 'SUBPACKAGES')
+    on_disk = {'.'.join(p.parent.relative_to(ROOT / 'hfuzzy_nav').parts)
+               for p in (ROOT / 'hfuzzy_nav').rglob('__init__.py')} - {''}
+    assert set(subpackages) == on_disk

@@ -14,7 +14,7 @@ BASE = str(ROOT / 'test' / 'stand_ins' / 'diff_drive_base.py')
 
 def test_steering_alone_follows_an_untimed_volatile_path_on_a_twist_stamped_base(probe, procs):
     procs.append(NodeProc(BASE, '-p', 'lag_s:=0.1'))
-    procs.append(NodeProc('hfuzzy_nav.ros.fuzzy_steering', '-p', 'controller_preset:=enhanced',
+    procs.append(NodeProc('hfuzzy_nav.ros.fuzzy_steering', '-p', 'controller:=enhanced',
                           '-p', 'cmd_vel_stamped:=true', '-p', 'max_speed_mps:=0.5',
                           '-p', 'max_accel_mps2:=0.5', '-p', 'max_lateral_accel_mps2:=0.5'))
     odom = probe.subscribe(Odometry, 'odom', qos_profile_sensor_data)

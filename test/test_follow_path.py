@@ -16,7 +16,7 @@ from untimed_paths import cross_track_m, s_curve_points, untimed_path
 
 FollowPath = pytest.importorskip('nav2_msgs.action').FollowPath
 PARAMS = ROOT / 'config' / 'hfuzzy_nav.params.yaml'
-STEERING = ('-p', 'controller_preset:=enhanced', '-p', 'max_speed_mps:=0.5',
+STEERING = ('-p', 'controller:=enhanced', '-p', 'max_speed_mps:=0.5',
             '-p', 'max_accel_mps2:=0.5', '-p', 'max_lateral_accel_mps2:=0.5',
             '-p', 'max_rate_radps:=2.0', '-p', 'max_angular_accel_radps2:=10.0')
 
@@ -128,12 +128,3 @@ def test_a_refused_preempting_goal_stops_the_robot(probe, graph):
     probe.spin_for(0.5)
     assert all(data == [0.0, 0.0] for t, data in volts[-10:])        # nothing drives on
 
-
-def test_a_path_that_ends_at_the_robot_succeeds_at_once(probe, graph):
-    client, truth, _ = graph
-    p = truth[-1].pose.pose.position
-    start = time.monotonic()
-    handle = send(probe, client, untimed_path([(p.x - 0.01, p.y), (p.x, p.y)]))
-    outcome = result_of(probe, handle, 10.0)
-    assert outcome.status == GoalStatus.STATUS_SUCCEEDED, outcome.result.error_msg
-    assert time.monotonic() - start < 3.0

@@ -31,7 +31,7 @@ def test_shoulders_hold_full_membership_at_the_universe_ends():
     ts = TermSet('x', [-1.0, 1.0], TERMS)
     assert dict(ts.active(-1.0)) == {0: 1.0}
     assert dict(ts.active(5.0)) == {2: 1.0}  # clamped to the universe
-    assert ts.memberships([-7.0])[:, 0].tolist() == [1.0, 0.0, 0.0]
+    assert ts.membership(-7.0) == [1.0, 0.0, 0.0]
 
 
 def test_centre_average_of_two_active_rules():
@@ -43,26 +43,12 @@ def test_centre_average_of_two_active_rules():
     assert fp.evaluate(0.5, 0.5)[0] == pytest.approx(6.0)
 
 
-@pytest.mark.parametrize('inference', ['min', 'product'])
-def test_scalar_and_batch_paths_agree_bit_for_bit(inference):
-    preset = load_preset('paper', [(['steering', 'inference'], inference),
-                                   (['velocity_loops', 'inference'], inference)])
-    rng = np.random.default_rng(7)
-    for system in (preset.steering_system, preset.loop_system):
-        rows = rng.uniform(system.rows.lo - 1, system.rows.hi + 1, 2000)
-        cols = rng.uniform(system.columns.lo - 1, system.columns.hi + 1, 2000)
-        batch = system.evaluate_batch(rows, cols)
-        scalar = np.array([system.evaluate(r, c) for r, c in zip(rows, cols)]).T
-        for s, b in zip(scalar, batch):
-            assert np.array_equal(s, b)
-
-
 def test_never_nan_anywhere_on_a_dense_grid():
     preset = load_preset('paper')
     for system in (preset.steering_system, preset.loop_system):
         r, c = np.meshgrid(np.linspace(system.rows.lo - 1, system.rows.hi + 1, 301),
                            np.linspace(system.columns.lo - 1, system.columns.hi + 1, 301))
-        for out in system.evaluate_batch(r, c):
+        for out in system.evaluate_many(r, c):
             assert np.all(np.isfinite(out))
 
 
@@ -133,28 +119,32 @@ def test_unknown_inference_method_is_rejected():
 
 
 @pytest.mark.parametrize('inference', ['min', 'product'])
-def test_paths_agree_for_overlapping_terms_that_are_not_a_partition(inference):
+def test_overlapping_terms_that_are_not_a_partition_fire_every_rule_they_cover(inference):
+    """Three active terms at once: the engine equals eqs 29 and 20 written out
+    over every rule, with the triangles computed here."""
     wide = {'N': [-1.0, -1.0, 0.6], 'Z': [-0.8, 0.0, 0.8], 'P': [-0.6, 1.0, 1.0]}
     rows = TermSet('a', [-1.0, 1.0], wide)
     cols = TermSet('b', [-1.0, 1.0], TERMS)
-    assert not rows.is_partition and cols.is_partition
     cells = {(r, c): (f'{r}{c}',) for r in 'NZP' for c in 'NZP'}
     centres = {'out': {f'{r}{c}': float(3 * i - j) for i, r in enumerate('NZP')
                        for j, c in enumerate('NZP')}}
     fs = FuzzySystem(rows, cols, RuleTable('a', 'b', ['out'], cells), centres, inference)
+
+    def mu(terms, x, k):
+        a, b, c = list(terms.values())[k]
+        if (k == 0 and x <= b) or (k == len(terms) - 1 and x >= b):
+            return 1.0
+        return max(0.0, min((x - a) / (b - a) if b > a else 1.0, (c - x) / (c - b) if c > b else 1.0))
     rng = np.random.default_rng(3)
-    r, c = rng.uniform(-1.2, 1.2, 3000), rng.uniform(-1.2, 1.2, 3000)
-    batch, = fs.evaluate_batch(r, c)
-    assert np.array_equal(batch, [fs.evaluate(x, y)[0] for x, y in zip(r, c)])
+    for x, y in zip(rng.uniform(-1.0, 1.0, 500), rng.uniform(-1.0, 1.0, 500)):
+        num = den = 0.0
+        for i, r in enumerate('NZP'):
+            for j, c in enumerate('NZP'):
+                mi, mj = mu(wide, x, i), mu(TERMS, y, j)
+                w = mi * mj if inference == 'product' else min(mi, mj)
+                num += w * centres['out'][f'{r}{c}']
+                den += w
+        assert fs.evaluate(x, y)[0] == pytest.approx(num / den, abs=1e-12)
+    assert len(rows.active(0.1)) == 3
 
 
-def test_vertices_and_shoulders_take_the_exact_values_in_both_paths():
-    preset = load_preset('paper')
-    system = preset.steering_system
-    phis = [v for _, v, _ in system.rows.abc] + [system.rows.lo, system.rows.hi]
-    des = [v for _, v, _ in system.columns.abc] + [system.columns.hi, 99.0]
-    r, c = np.meshgrid(phis, des)
-    batch = system.evaluate_batch(r, c)
-    scalar = np.array([system.evaluate(x, y) for x, y in zip(r.ravel(), c.ravel())]).T
-    for s, b in zip(scalar, batch):
-        assert np.array_equal(s, b)

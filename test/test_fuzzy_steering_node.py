@@ -55,7 +55,7 @@ UNLIMITED = ('-p', 'max_speed_mps:=3.0', '-p', 'max_rate_radps:=6.0', '-p', 'max
 
 @pytest.fixture
 def steering(probe, procs):
-    procs.append(NodeProc(MODULE, '-p', 'controller_preset:=enhanced', *UNLIMITED))
+    procs.append(NodeProc(MODULE, '-p', 'controller:=enhanced', *UNLIMITED))
     cmds = probe.subscribe(Twist, 'cmd_vel')
     odom = OdomStream(probe)
     path = probe.publisher(Path, 'reference_path', LATCHED_QOS)

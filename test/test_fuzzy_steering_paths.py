@@ -23,7 +23,7 @@ def line(dx, dy, n=60, step=0.05):
 
 
 def start(probe, procs, *args, kind=Twist):
-    procs.append(NodeProc(MODULE, '-p', 'controller_preset:=enhanced', *LIMITS, *args))
+    procs.append(NodeProc(MODULE, '-p', 'controller:=enhanced', *LIMITS, *args))
     cmds = probe.subscribe(kind, 'cmd_vel')
     odom = OdomStream(probe)
     odom.pose = (0.0, 0.0, 0.0)
@@ -115,6 +115,7 @@ def test_velocity_mode_commands_are_limited_too(probe, procs):
 
 
 def test_the_followed_path_is_published_timed(probe, procs):
+    from hfuzzy_nav.core.path_timing import SpeedLimits, timed_reference
     from hfuzzy_nav.ros.conversions import stamp_to_s
     from hfuzzy_nav.ros.qos import LATCHED_QOS
     cmds, odom, path = start(probe, procs)
@@ -126,8 +127,10 @@ def test_the_followed_path_is_published_timed(probe, procs):
         odom.stop()
     stamps = [stamp_to_s(p.header.stamp) for p in followed[-1].poses]
     assert all(b > a for a, b in zip(stamps, stamps[1:]))           # timed now
-    # 2.95 m: ramps of 0.5 s (1 m/s^2 to 0.5 m/s), 2.7 m at 0.5 m/s between
-    assert stamps[-1] - stamps[0] == pytest.approx(0.5 + 5.4 + 0.5, abs=0.05)
+    # the time law of LIMITS from the robot at rest at the start (a straight
+    # line: any lateral limit); test_path_follower checks its numbers
+    law = timed_reference(*zip(*line(1.0, 0.0)), SpeedLimits(0.5, 1.0, 0.5, 1.0), (0.0, 0.0), 0.0)
+    assert stamps[-1] - stamps[0] == pytest.approx(law.end_time_s, abs=1e-6)
     assert followed[-1].poses[-1].pose.position.x == pytest.approx(2.95, abs=1e-6)
 
 

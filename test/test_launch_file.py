@@ -122,11 +122,11 @@ def test_namespace_and_recording_reach_both_launchers_alike(launch_file, tmp_pat
 
 
 def test_the_launch_files_own_defaults_follow_the_scenario_and_the_preset(launch_file):
-    nodes = launch_file(scenario='velocity_profile', controller_preset='enhanced')
+    nodes = launch_file(scenario='velocity_profile', controller='enhanced')
     assert nodes['fuzzy_steering']['parameters'][-1]['mode'] == 'velocity'
     # odometry reads odometry.integration from the preset it is given (exact_arc in enhanced)
     for name in ('odometry', 'velocity_controller', 'fuzzy_steering'):
-        assert nodes[name]['parameters'][-1]['controller_preset'] == 'enhanced'
+        assert nodes[name]['parameters'][-1]['controller'] == 'enhanced'
     assert nodes['diff_drive_sim']['parameters'][-1]['use_sim_time'] is False
     source = Path(load_scenario('velocity_profile').source).resolve()
     assert nodes['path_publisher']['parameters'][-1]['scenario'] == str(source)
@@ -175,3 +175,13 @@ def test_a_robot_file_reaches_every_node_that_reads_the_robot(launch_file, tmp_p
     bad.write_text(yaml.safe_dump(dict(robot, wheel_radius_m=-1.0)))
     with pytest.raises(Exception, match='wheel_radius_m'):
         launcher_nodes('s_curve', 'paper', tmp_path, robot_file=bad)
+
+
+@pytest.mark.parametrize('filename', ['sim.launch.py', 'robot.launch.py'])
+def test_the_controller_argument_is_described_by_its_parameter(monkeypatch, filename):
+    """One name, `controller`, whose description lists every preset file."""
+    arguments, _ = load_launch_file(monkeypatch, filename)
+    assert 'controller_preset' not in arguments
+    assert arguments['controller']['description'] == graph.CONTROLLER.description
+    words = set(graph.CONTROLLER.description.replace(',', ' ').split())
+    assert {path.stem for path in (ROOT / 'config' / 'controllers').glob('*.yaml')} <= words

@@ -79,22 +79,30 @@ def test_core_and_the_plant_import_no_ros(module, path):
     assert not ros, f'{module} imports {ros}'
 
 
+def in_cli(module):
+    return module == 'hfuzzy_nav.cli' or module.startswith('hfuzzy_nav.cli.')
+
+
 def test_nothing_imports_the_cli():
-    users = [m for m, path in ALL if m != 'hfuzzy_nav.cli' and any(
+    users = [m for m, path in ALL if not in_cli(m) and any(
         n == 'hfuzzy_nav.cli' or n.startswith('hfuzzy_nav.cli.') for n in imports(path))]
     assert not users
 
 
 def test_no_two_modules_share_a_name_and_none_shadows_the_standard_library():
+    """Leaf names are unique, except that the modules of hfuzzy_nav.cli are named
+    after their commands, as ros2cli's verbs are (cli/identify.py runs
+    sysid/identify.py)."""
     import sys
     leaves = {}
     for module, _ in ALL:
         leaf = module.rsplit('.', 1)[-1]
         if module in LAYERS or module == 'hfuzzy_nav':
             continue
-        assert leaf not in leaves, f'{module} and {leaves.get(leaf)}'
         assert leaf not in sys.stdlib_module_names, f'{module} is named after the standard library'
-        leaves[leaf] = module
+        if not in_cli(module):
+            assert leaf not in leaves, f'{module} and {leaves.get(leaf)}'
+            leaves[leaf] = module
 
 
 def test_the_layer_test_sees_a_violation():

@@ -119,6 +119,6 @@ def test_nan_encoder_readings_are_dropped(probe, odometry):
 
 @pytest.mark.parametrize('preset, integration', [('paper', 'euler'), ('enhanced', 'exact_arc')])
 def test_the_integration_is_the_presets(probe, procs, preset, integration):
-    procs.append(NodeProc('hfuzzy_nav.ros.odometry', '-p', f'controller_preset:={preset}'))
+    procs.append(NodeProc('hfuzzy_nav.ros.odometry', '-p', f'controller:={preset}'))
     got = probe.get_parameters('odometry', 'odometry.integration', 'wheel_radius_m')
     assert got == {'odometry.integration': integration, 'wheel_radius_m': 0.125}

@@ -1,5 +1,6 @@
 """config/hfuzzy_nav.params.yaml holds only keys its nodes declare, with
-values their schemas accept, and none of the keys a launcher sets per run."""
+values their schemas accept that differ from the schemas' defaults, each with
+its reason, and none of the keys a launcher sets per run."""
 import pytest
 import yaml
 
@@ -7,7 +8,8 @@ from hfuzzy_nav.core.scenarios import load_scenario
 from hfuzzy_nav.ros import graph
 from ros_harness import ROOT
 
-SECTIONS = yaml.safe_load((ROOT / 'config' / 'hfuzzy_nav.params.yaml').read_text())
+TEXT = (ROOT / 'config' / 'hfuzzy_nav.params.yaml').read_text()
+SECTIONS = yaml.safe_load(TEXT)
 
 
 @pytest.mark.parametrize('section', sorted(SECTIONS))
@@ -18,6 +20,17 @@ def test_every_key_is_declared_by_its_node_and_valid(section):
         param = entry.schema.by_name.get(key)
         assert param is not None, f'{section}: {key} is not a parameter of {name}'
         param.check(value, section, key)
+
+
+def test_every_value_differs_from_the_schema_and_gives_its_reason():
+    for section, body in SECTIONS.items():
+        schema = graph.node(section.rsplit('/', 1)[-1]).schema
+        for key, value in body['ros__parameters'].items():
+            default = schema.by_name[key].default
+            assert value != default, \
+                f'{section}: {key}: {value!r} is the schema default: drop it'
+            line = next(line for line in TEXT.splitlines() if line.strip().startswith(f'{key}:'))
+            assert '#' in line.split(':', 1)[1], f'{section}: {key}: say why on its line (# ...)'
 
 
 def test_no_key_fights_a_launcher_argument():

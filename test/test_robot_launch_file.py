@@ -49,7 +49,7 @@ def test_it_runs_the_three_controller_nodes_with_the_robot_given(robot_launch):
 @pytest.mark.parametrize('key, value, reason', [
     ('wheel_radius_m', '-0.05', 'wheel_radius_m'), ('wheel_radius_m', 'five', 'not a number'),
     ('left_joint', ' ', 'empty'), ('output', 'amps', 'output'), ('managed', 'yes', 'true or false'),
-    ('right_joint', 'wheel_l', 'also the left_joint'), ('controller_preset', 'nope', 'unknown controller'),
+    ('right_joint', 'wheel_l', 'also the left_joint'), ('controller', 'nope', 'unknown controller'),
 ])
 def test_bad_arguments_are_refused_by_name(robot_launch, key, value, reason):
     with pytest.raises(ConfigError, match=reason):
@@ -63,7 +63,7 @@ def test_the_planned_nodes_drive_a_base(probe, procs, tmp_path):
     args = graph.RobotArgs(wheel_radius_m=str(robot.wheel_radius_m), half_track_m=str(robot.half_track_m),
                            supply_voltage_V=str(robot.supply_voltage_V), left_joint='left_wheel_joint',
                            right_joint='right_wheel_joint', use_sim_time='true',
-                           controller_preset='enhanced')
+                           controller='enhanced')
     planned = graph.plan_robot(args)
     run_params = write_run_params(tmp_path / 'robot.params.yaml', planned)
     procs.append(NodeProc('hfuzzy_nav.ros.diff_drive_sim',

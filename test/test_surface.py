@@ -10,7 +10,7 @@ from ros_harness import ROOT
 
 
 def test_surfaces_are_written_and_match_the_rule_base(tmp_path):
-    out = subprocess.run([sys.executable, '-m', 'hfuzzy_nav.cli', 'surface', '--config', 'paper',
+    out = subprocess.run([sys.executable, '-m', 'hfuzzy_nav.cli', 'surface', '--controller', 'paper',
                           '--out', tmp_path], capture_output=True, text=True, cwd=ROOT, timeout=120)
     assert out.returncode == 0, out.stderr
     for name in ('steering_v_d.png', 'steering_w_d.png', 'linear_loop.png', 'angular_loop.png'):

@@ -14,7 +14,6 @@ from pathlib import Path
 import pytest
 
 from hfuzzy_nav import cli
-from hfuzzy_nav.core import batch_kernels as core_kernels
 from hfuzzy_nav.core.errors import HfuzzyError
 from hfuzzy_nav.core.presets import (BUILTIN_PRESETS, PRESET_SCHEMA, TUNED_BY_LOOPS,
                                      TUNED_BY_STEERING, load_preset, load_preset_dict, preset_path,
@@ -239,7 +238,7 @@ def test_the_cli_defaults_are_the_tuners():
 
 # ---------------------------------------------------------------- on Dask
 
-TINY = ['--preset', 'enhanced', '--scenarios', 'left_turn', '--cases', 'nominal', '--trials', '8',
+TINY = ['--controller', 'enhanced', '--scenarios', 'left_turn', '--cases', 'nominal', '--trials', '8',
         '--batch', '4', '--per-task', '2', '--seed', '7', '--eval-scenarios', 'slalom', '--eval-cases', 'nominal']
 DASK = Path(sys.executable).parent / 'dask'
 
@@ -289,17 +288,12 @@ def test_the_tuned_preset_loads_and_reproduces_its_best_trial(local, capsys):
     best_cell = study['best']['cells'][0]
     assert math.isclose(study['best']['value'], tuning.cell_objective(
         best_cell['max_position_error_m'], best_cell['saturated_fraction']))
-    # The batch simulator gives the loaded preset's lane the trial's numbers exactly: with
-    # the kernels a lane does not depend on its batch-mates (numpy decides some series
-    # per batch, a rounding's worth).
+    # The batch simulator gives the loaded preset's lane the trial's numbers exactly: a
+    # lane does not depend on its batch-mates.
     again = tuning.evaluate_cells(preset.data, tuning.named_cells(['left_turn'], ['nominal']))
-    tol = 0.0 if core_kernels.AVAILABLE else 1e-12
-    assert abs(again['cells'][0]['max_position_error_m'] - best_cell['max_position_error_m']) <= tol
-    # `sim`, the scalar loop, agrees to rounding, as far as rounding reaches in this run:
-    # this seed's best is a high-gain preset whose run moves by 1.2e-3 m when its start
-    # moves by 1e-12 m (rounding_spread_m, measured by tune; a lower bound of rounding's
-    # reach: the numpy-only batch is 2.7e-3 m from the compiled one on it). Trial 0,
-    # the untuned preset, is well conditioned: there `sim` and the batch agree to 1e-9.
+    assert again['cells'][0]['max_position_error_m'] == best_cell['max_position_error_m']
+    # `sim`, the scalar loop, runs the same formulas: it agrees to 1e-9 with the trials,
+    # untuned and best alike, however chaotic the best preset's run is (rounding_spread_m).
     untuned_cell = study['history'][0]['cells'][0]
     assert cli.main(['sim', 'left_turn', '--controller', 'enhanced', '--json',
                      str(out / 'sim0.json')]) == 0
@@ -313,7 +307,7 @@ def test_the_tuned_preset_loads_and_reproduces_its_best_trial(local, capsys):
     capsys.readouterr()
     sim = json.loads((out / 'sim.json').read_text())
     assert sim['max_position_error_m'] == pytest.approx(best_cell['max_position_error_m'],
-                                                        abs=max(1e-9, 3.0 * spread))
+                                                        abs=1e-9)
     with capsys.disabled():
         print(f"\n  best trial: sim - batch {sim['max_position_error_m'] - best_cell['max_position_error_m']:+.2g} m, "
               f"rounding spread {spread:.2g} m")

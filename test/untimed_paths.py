@@ -1,9 +1,8 @@
 """Paths as a planner or RViz sends them (every stamp zero), the S-curve's
 geometry, and cross-track errors against a path: for the tests that stand
-in for Nav2 and for a real base."""
+in for Nav2 and for a real base, and for the path follower's unit tests
+(so only untimed_path imports messages)."""
 import numpy as np
-from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import Path
 
 from hfuzzy_nav.core.reference import SampledReference
 from hfuzzy_nav.core.scenarios import load_scenario
@@ -11,6 +10,8 @@ from hfuzzy_nav.core.scenarios import load_scenario
 
 def untimed_path(points, frame='odom'):
     """An RViz-style nav_msgs/Path: every stamp zero, orientations identity."""
+    from geometry_msgs.msg import PoseStamped
+    from nav_msgs.msg import Path
     msg = Path()
     msg.header.frame_id = frame
     for x, y in points:

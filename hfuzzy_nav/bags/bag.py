@@ -349,13 +349,6 @@ def _write_metadata_file(bag_dir, info):
     tmp.replace(path)
 
 
-def write_metadata(bag_dir, files):
-    """Write metadata.yaml for `files` (BagFiles); returns the metadata written."""
-    info = bag_metadata(files)
-    _write_metadata_file(bag_dir, info)
-    return info
-
-
 @dataclass
 class BagMessage:
     topic: str

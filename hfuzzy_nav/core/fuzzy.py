@@ -12,7 +12,7 @@ import numpy as np
 
 from hfuzzy_nav.core.config import finite_number as _finite
 from hfuzzy_nav.core.errors import ConfigError
-from hfuzzy_nav.core.formula import formula
+from hfuzzy_nav.core.formula import fastest, formula
 
 INFERENCE_METHODS = ('min', 'product')
 
@@ -54,6 +54,10 @@ class TermSet:
                                   f'vertex {b1} must lie above the vertex {b0} of {n0}')
         self._check_coverage(source, key)
         self.index = {n: i for i, n in enumerate(self.names)}
+        # A partition: no term reaches past its neighbours' vertices, so at most two
+        # adjacent terms are active anywhere (true of the paper's Figs 3-4 shapes).
+        self.is_partition = all(a1 >= b0 and c0 <= b1 for (_, b0, c0), (a1, b1, _)
+                                in zip(self.abc, self.abc[1:]))
         # The vertices as the formulas read them: one sequence per corner.
         self.a = [a for a, _, _ in self.abc]
         self.b = [b for _, b, _ in self.abc]
@@ -72,8 +76,12 @@ class TermSet:
 
     def membership(self, x):
         """[membership of each term] at x (eq 29)."""
-        mu = [0.0] * len(self.abc)
-        memberships(x, self.lo, self.hi, self.a, self.b, self.c, len(mu), mu)
+        n = len(self.abc)
+        scratch = [0.0] * (2 * n)
+        mu = [0.0] * n
+        for k in range(memberships(x, self.lo, self.hi, self.a, self.b, self.c, n,
+                                   self.is_partition, scratch)):
+            mu[int(scratch[n + k])] = scratch[k]
         return mu
 
     def active(self, x):
@@ -82,50 +90,69 @@ class TermSet:
 
 
 @formula
-def memberships(x, lo, hi, a, b, c, n, mu):
-    """Eq 29: mu[t] of each of the n triangular terms (a, b, c) at x, clamped to
-    [lo, hi]; the first term is a left shoulder (1 below its vertex b), the
-    last a right shoulder (1 above its vertex), as in the paper's Figs 3-4."""
-    x = lo if x < lo else hi if x > hi else x
-    last = n - 1
-    for t in range(n):
-        bt = b[t]
-        if x < bt:
-            if t == 0:
-                m = 1.0
-            else:
-                at = a[t]
-                m = (x - at) / (bt - at) if x > at else 0.0
-        elif x > bt:
-            if t == last:
-                m = 1.0
-            else:
-                ct = c[t]
-                m = (ct - x) / (ct - bt) if x < ct else 0.0
-        else:
-            m = 1.0
-        mu[t] = m
+def triangle(x, t, n, a, b, c):
+    """Eq 29: the membership at x of term t of n, the triangle (a[t], b[t], c[t]);
+    the first term is a left shoulder (1 below its vertex), the last a right
+    shoulder (1 above its vertex), as in the paper's Figs 3-4."""
+    bt = b[t]
+    if x < bt:
+        if t == 0:
+            return 1.0
+        at = a[t]
+        return (x - at) / (bt - at) if x > at else 0.0
+    if x > bt:
+        if t == n - 1:
+            return 1.0
+        ct = c[t]
+        return (ct - x) / (ct - bt) if x < ct else 0.0
+    return 1.0
 
 
 @formula
-def centre_average(mu_r, nr, mu_c, nc, centres, n_out, product, out):
-    """Eq 20: out[o] = sum_ij w_ij y_oij / sum_ij w_ij over the rules whose terms
-    are active, w_ij = min(mu_r[i], mu_c[j]) (or the product); centres[o*nr*nc +
-    i*nc + j] is output o's consequent centre of rule (i, j). Rules are summed
-    rows then columns ascending. A NaN input gives NaN (0 / 0)."""
+def memberships(x, lo, hi, a, b, c, n, partition, mu):
+    """The active terms at x (clamped to [lo, hi]) of n terms: returns their
+    number k; mu[0:k] holds their memberships and mu[n:n + k] their indices,
+    ascending (mu: scratch of 2 n numbers). For a partition (no term reaching
+    past its neighbours' vertices) only the two terms around x can be active,
+    found by bisecting the vertices; otherwise every term is tried."""
+    x = lo if x < lo else hi if x > hi else x
+    first, last = 0, n - 1
+    if partition:
+        lo_t, hi_t = 0, n - 1          # b[lo_t] <= x < b[hi_t], or the ends
+        while hi_t - lo_t > 1:
+            mid = (lo_t + hi_t) // 2
+            if b[mid] <= x:
+                lo_t = mid
+            else:
+                hi_t = mid
+        first, last = lo_t, lo_t + 1
+    k = 0
+    for t in range(first, last + 1):
+        m = triangle(x, t, n, a, b, c)
+        if m > 0.0:
+            mu[k] = m
+            mu[n + k] = t
+            k += 1
+    return k
+
+
+@formula
+def centre_average(mu_r, kr, nr, mu_c, kc, nc, c_part, centres, n_out, product, out):
+    """Eq 20: out[o] = sum_ij w_ij y_oij / sum_ij w_ij over the rules of the kr
+    active row terms and kc active column terms (as memberships() leaves them),
+    w_ij = min(mu_i, mu_j) (or the product); centres[o*nr*nc + i*nc + j] is
+    output o's consequent centre of rule (i, j). Rules are summed rows then
+    columns ascending."""
     den = 0.0
     for o in range(n_out):
         out[o] = 0.0
-    for i in range(nr):
-        mi = mu_r[i]
-        if mi == 0.0:
-            continue
-        for j in range(nc):
-            mj = mu_c[j]
-            if mj == 0.0:
-                continue
+    for p in range(kr):
+        mi = mu_r[p]
+        row = int(mu_r[nr + p]) * nc
+        for q in range(kc):
+            mj = mu_c[q]
             w = mi * mj if product else (mi if mi < mj else mj)
-            cell = i * nc + j
+            cell = row + int(mu_c[nc + q])
             for o in range(n_out):
                 out[o] += w * centres[o * nr * nc + cell]
             den += w
@@ -134,17 +161,28 @@ def centre_average(mu_r, nr, mu_c, nc, centres, n_out, product, out):
 
 
 @formula
-def fuzzy_evaluate(x, y, r_lo, r_hi, ra, rb, rc, nr, c_lo, c_hi, ca, cb, cc, nc, centres,
-                   n_out, product, mu_r, mu_c, out):
+def fuzzy_evaluate(x, y, r_lo, r_hi, ra, rb, rc, nr, r_part, c_lo, c_hi, ca, cb, cc, nc,
+                   c_part, centres, n_out, product, mu_r, mu_c, out):
     """A two-input zero-order Sugeno system at (x, y): eq 29 on both inputs
-    (memberships into the scratch mu_r, mu_c), eq 20 into out."""
+    (into the scratch mu_r, mu_c: 2 nr and 2 nc numbers), eq 20 into out."""
     if x != x or y != y:
         for o in range(n_out):
             out[o] = math.nan
         return
-    memberships(x, r_lo, r_hi, ra, rb, rc, nr, mu_r)
-    memberships(y, c_lo, c_hi, ca, cb, cc, nc, mu_c)
-    centre_average(mu_r, nr, mu_c, nc, centres, n_out, product, out)
+    kr = memberships(x, r_lo, r_hi, ra, rb, rc, nr, r_part, mu_r)
+    kc = memberships(y, c_lo, c_hi, ca, cb, cc, nc, c_part, mu_c)
+    centre_average(mu_r, kr, nr, mu_c, kc, nc, c_part, centres, n_out, product, out)
+
+
+@formula
+def fuzzy_evaluate_points(xs, ys, n, r_lo, r_hi, ra, rb, rc, nr, r_part, c_lo, c_hi, ca, cb,
+                          cc, nc, c_part, centres, n_out, product, mu_r, mu_c, out1, outs):
+    """fuzzy_evaluate at each of the n input pairs (xs[k], ys[k]): outs[o, k]."""
+    for k in range(n):
+        fuzzy_evaluate(xs[k], ys[k], r_lo, r_hi, ra, rb, rc, nr, r_part, c_lo, c_hi, ca, cb, cc,
+                       nc, c_part, centres, n_out, product, mu_r, mu_c, out1)
+        for o in range(n_out):
+            outs[o, k] = out1[o]
 
 
 class RuleTable:
@@ -189,12 +227,13 @@ class FuzzySystem:
         # What fuzzy_evaluate reads: centres flattened output-major, scratch for memberships.
         self.n_out = len(self.centres)
         self.flat_centres = [v for grid in self.centres for row in grid for v in row]
-        self._mu_r = [0.0] * len(rows.abc)
-        self._mu_c = [0.0] * len(columns.abc)
+        self._mu_r = [0.0] * (2 * len(rows.abc))
+        self._mu_c = [0.0] * (2 * len(columns.abc))
         self._out = [0.0] * self.n_out
         r, c = rows, columns
-        self.arguments = (r.lo, r.hi, r.a, r.b, r.c, len(r.abc), c.lo, c.hi, c.a, c.b, c.c,
-                          len(c.abc), self.flat_centres, self.n_out, self.product)
+        self.arguments = (r.lo, r.hi, r.a, r.b, r.c, len(r.abc), r.is_partition, c.lo, c.hi,
+                          c.a, c.b, c.c, len(c.abc), c.is_partition, self.flat_centres,
+                          self.n_out, self.product)
 
     def evaluate(self, row_value, column_value):
         """Crisp outputs (a tuple, one per output) at one input pair."""
@@ -208,8 +247,15 @@ class FuzzySystem:
         cv = np.asarray(column_values, dtype=float).ravel()
         if rv.shape != cv.shape:
             raise ValueError(f'input arrays differ in length: {rv.size} and {cv.size}')
-        res = np.array([self.evaluate(r, c) for r, c in zip(rv.tolist(), cv.tolist())])
-        return tuple(res.reshape(-1, self.n_out).T.copy())
+        out = np.empty((self.n_out, rv.size))
+        r, c = self.rows, self.columns
+        arrays = [np.asarray(v, dtype=float) for v in (r.a, r.b, r.c, c.a, c.b, c.c,
+                                                         self.flat_centres)]
+        fastest(fuzzy_evaluate_points)(
+            rv, cv, rv.size, r.lo, r.hi, *arrays[:3], len(r.abc), r.is_partition, c.lo, c.hi,
+            *arrays[3:6], len(c.abc), c.is_partition, arrays[6], self.n_out, self.product, np.zeros(2 * len(r.abc)),
+            np.zeros(2 * len(c.abc)), np.zeros(self.n_out), out)
+        return tuple(out)
 
 
 def equally_spaced_centres(terms, low, high):

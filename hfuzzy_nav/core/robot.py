@@ -1,10 +1,7 @@
 """The robot description: the parameters of config/robot.yaml, declared once
 (ROBOT_SCHEMA), validated into RobotParams. The plant reads all of it, the
 controllers its geometry and supply."""
-from dataclasses import dataclass, fields
-from types import SimpleNamespace
-
-import numpy as np
+from dataclasses import dataclass
 
 from hfuzzy_nav.core.config import config_dir, deep_merge, load_yaml
 from hfuzzy_nav.core.errors import ConfigError
@@ -71,30 +68,6 @@ class RobotParams:
     def bbar_factor(self):
         """Bbar's factor over 1/r: 1 as physics has it, 2 as eq 15 is printed."""
         return 2.0 if self.bbar_convention == 'paper_printed' else 1.0
-
-
-class RobotStack:
-    """N RobotParams as one object whose numbers are (N,) arrays, for code that
-    computes with robots elementwise (continuous_model of many robots at once).
-    Its derived quantities are RobotParams' own properties, run on the arrays."""
-
-    def __init__(self, robots):
-        robots = list(robots)
-        for f in fields(RobotParams):
-            values = [getattr(r, f.name) for r in robots]
-            if f.name in ('left_motor', 'right_motor'):
-                value = SimpleNamespace(**{m.name: np.array([getattr(v, m.name) for v in values])
-                                           for m in fields(MotorParams)})
-            elif f.name == 'bbar_convention':
-                value = values
-            else:
-                value = np.array(values)
-            setattr(self, f.name, value)
-        self.bbar_factor = np.array([r.bbar_factor for r in robots])
-
-    carried_mass_kg = RobotParams.carried_mass_kg
-    total_mass_kg = RobotParams.total_mass_kg
-    total_inertia_kgm2 = RobotParams.total_inertia_kgm2
 
 
 BBAR_CONVENTIONS = ('physical', 'paper_printed')

@@ -18,8 +18,8 @@ def posture_error(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad):
 @formula
 def fuzzy_steering_command(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad, ref_v_mps,
                            ref_w_radps, lookahead_m, feedforward, nominal_v_mps, nominal_w_radps,
-                           r_lo, r_hi, ra, rb, rc, nr, c_lo, c_hi, ca, cb, cc, nc, centres,
-                           n_out, product, mu_r, mu_c, out):
+                           r_lo, r_hi, ra, rb, rc, nr, r_part, c_lo, c_hi, ca, cb, cc, nc,
+                           c_part, centres, n_out, product, mu_r, mu_c, out):
     """Eqs 25-26: (v_d, w_d) = FS(phi, d_e), d_e and phi the distance and
     bearing of the reference point (moved lookahead_m ahead along the reference
     heading) in the robot's frame; with feedforward, plus (v_r, w_r) minus the
@@ -30,7 +30,8 @@ def fuzzy_steering_command(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad,
         ref_y_m += lookahead_m * math.sin(ref_theta_rad)
     e_x, e_y, _ = posture_error(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad)
     fuzzy_evaluate(math.atan2(e_y, e_x), math.hypot(e_x, e_y), r_lo, r_hi, ra, rb, rc, nr,
-                   c_lo, c_hi, ca, cb, cc, nc, centres, n_out, product, mu_r, mu_c, out)
+                   r_part, c_lo, c_hi, ca, cb, cc, nc, c_part, centres, n_out, product, mu_r,
+                   mu_c, out)
     v_d, w_d = out[0], out[1]
     if feedforward:
         v_d += ref_v_mps - nominal_v_mps
@@ -55,8 +56,8 @@ class FuzzySteering:
         self.feedforward = feedforward
         self.nominal = system.evaluate(0.0, lookahead_m) if feedforward else (0.0, 0.0)
         self._out = [0.0] * system.n_out
-        self._mu_r = [0.0] * len(system.rows.abc)
-        self._mu_c = [0.0] * len(system.columns.abc)
+        self._mu_r = [0.0] * (2 * len(system.rows.abc))
+        self._mu_c = [0.0] * (2 * len(system.columns.abc))
 
     def set_reference(self, sampled):
         """Not needed: the FS sees only the reference point."""

@@ -9,8 +9,9 @@ from hfuzzy_nav.core.fuzzy import fuzzy_evaluate
 @formula
 def velocity_loop_step(desired, measured, prev_error, has_prev, integral_V, dt_s, sample_time_s,
                        inv_error_scale, inv_change_scale, feedforward_gain, output_scale_V,
-                       integral_gain, integral_limit_V, r_lo, r_hi, ra, rb, rc, nr, c_lo, c_hi,
-                       ca, cb, cc, nc, centres, n_out, product, mu_r, mu_c, out):
+                       integral_gain, integral_limit_V, r_lo, r_hi, ra, rb, rc, nr, r_part,
+                       c_lo, c_hi, ca, cb, cc, nc, c_part, centres, n_out, product, mu_r, mu_c,
+                       out):
     """Eqs 27-28: u = K i_d + C f(r, theta) [+ integral], with e and De scaled by
     1/E and 1/D, r = hypot(e/E, De/D), theta = atan2(De/D, e/E); De rescaled to a
     change per sample_time_s when the interval dt_s differs. The loop's fuzzy
@@ -21,7 +22,8 @@ def velocity_loop_step(desired, measured, prev_error, has_prev, integral_V, dt_s
         de *= sample_time_s / dt_s
     en, den = e * inv_error_scale, de * inv_change_scale
     fuzzy_evaluate(math.atan2(den, en), math.hypot(en, den), r_lo, r_hi, ra, rb, rc, nr,
-                   c_lo, c_hi, ca, cb, cc, nc, centres, n_out, product, mu_r, mu_c, out)
+                   r_part, c_lo, c_hi, ca, cb, cc, nc, c_part, centres, n_out, product, mu_r,
+                   mu_c, out)
     if integral_gain != 0.0:
         i = integral_V + integral_gain * e * dt_s
         integral_V = -integral_limit_V if i < -integral_limit_V else (
@@ -55,8 +57,8 @@ def mix_and_saturate(u_v, u_w, supply_V):
 
 @formula
 def fuzzy_wheel_voltages(v_d, w_d, v, w, dt_s, sample_time_s, supply_V, state, linear, angular,
-                         r_lo, r_hi, ra, rb, rc, nr, c_lo, c_hi, ca, cb, cc, nc, centres, n_out,
-                         product, mu_r, mu_c, out):
+                         r_lo, r_hi, ra, rb, rc, nr, r_part, c_lo, c_hi, ca, cb, cc, nc,
+                         c_part, centres, n_out, product, mu_r, mu_c, out):
     """PFLC + PFAC + mixing: (v_d, w_d, v, w) to wheel voltages at the supply.
     state = [previous e_v, has one (1.0), integral_v, previous e_w, has one,
     integral_w], updated in place; linear, angular = [1/E, 1/D, K, C, K_i]; the
@@ -65,12 +67,12 @@ def fuzzy_wheel_voltages(v_d, w_d, v, w, dt_s, sample_time_s, supply_V, state, l
     loops and gives 0 V. Returns (left_V, right_V, saturated, reset)."""
     u_v, e_v, i_v = velocity_loop_step(
         v_d, v, state[0], state[1] != 0.0, state[2], dt_s, sample_time_s, linear[0], linear[1],
-        linear[2], linear[3], linear[4], supply_V, r_lo, r_hi, ra, rb, rc, nr, c_lo, c_hi, ca,
-        cb, cc, nc, centres, n_out, product, mu_r, mu_c, out)
+        linear[2], linear[3], linear[4], supply_V, r_lo, r_hi, ra, rb, rc, nr, r_part, c_lo, c_hi,
+        ca, cb, cc, nc, c_part, centres, n_out, product, mu_r, mu_c, out)
     u_w, e_w, i_w = velocity_loop_step(
         w_d, w, state[3], state[4] != 0.0, state[5], dt_s, sample_time_s, angular[0], angular[1],
-        angular[2], angular[3], angular[4], supply_V, r_lo, r_hi, ra, rb, rc, nr, c_lo, c_hi, ca,
-        cb, cc, nc, centres, n_out, product, mu_r, mu_c, out)
+        angular[2], angular[3], angular[4], supply_V, r_lo, r_hi, ra, rb, rc, nr, r_part, c_lo, c_hi,
+        ca, cb, cc, nc, c_part, centres, n_out, product, mu_r, mu_c, out)
     left, right, ex_l, ex_r = mix_and_saturate(u_v, u_w, supply_V)
     if not (math.isfinite(ex_l) and math.isfinite(ex_r)):
         for k in range(6):
@@ -114,8 +116,8 @@ class VelocityController:
         self.ts = linear.ts
         system = linear.system
         self._arguments = system.arguments
-        self._mu_r = [0.0] * len(system.rows.abc)
-        self._mu_c = [0.0] * len(system.columns.abc)
+        self._mu_r = [0.0] * (2 * len(system.rows.abc))
+        self._mu_c = [0.0] * (2 * len(system.columns.abc))
         self._out = [0.0] * system.n_out
         self.state = [0.0] * 6
         self.saturated = False

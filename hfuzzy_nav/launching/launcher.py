@@ -141,7 +141,7 @@ class Launch:
 
     def graph_args(self, stats_file):
         # The path waits for fuzzy_steering and the monitor (and the recorder).
-        return graph.GraphArgs(scenario=self.scenario.source, controller_preset=str(self.controller),
+        return graph.GraphArgs(scenario=self.scenario.source, controller=str(self.controller),
                                namespace=self.namespace, params_file=str(self.params_file),
                                real_time_factor=self.rate,
                                record=str(self.record_dir) if self.record_dir else '',

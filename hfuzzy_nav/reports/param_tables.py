@@ -73,7 +73,7 @@ def node_table(entry):
             f'`{k}`' for k in entry.robot_keys)
         also.append(f'{keys} (start-up; default: `config/robot.yaml`)')
     if entry.preset_sections:
-        also.append('`controller_preset` and the preset keys under '
+        also.append(f'`{graph.CONTROLLER.name}` and the preset keys under '
                     + ', '.join(f'`{s}`' for s in entry.preset_sections)
                     + ' (live unless the preset table marks them start-up)')
     if also:

@@ -9,7 +9,7 @@ def steering_surface(preset, n=121):
     d_e = np.linspace(0.0, min(system.columns.hi, 1.5), n)
     phi = np.linspace(system.rows.lo, system.rows.hi, n)
     dd, pp = np.meshgrid(d_e, phi)
-    v_d, w_d = system.evaluate_batch(pp, dd)
+    v_d, w_d = system.evaluate_many(pp, dd)
     return d_e, phi, v_d.reshape(dd.shape), w_d.reshape(dd.shape)
 
 
@@ -20,7 +20,7 @@ def loop_surface(preset, loop, n=121):
     de = np.linspace(-2.0, 2.0, n) * kw['error_change_scale']
     ee, dd = np.meshgrid(e, de)
     en, dn = ee / kw['error_scale'], dd / kw['error_change_scale']
-    f, = preset.loop_system.evaluate_batch(np.arctan2(dn, en), np.hypot(en, dn))
+    f, = preset.loop_system.evaluate_many(np.arctan2(dn, en), np.hypot(en, dn))
     return e, de, kw['output_scale_V'] * f.reshape(ee.shape)
 
 

@@ -3,7 +3,9 @@ fuzzy_steering, so Nav2's navigator, with this node in place of its
 controller server, or any action client hands it paths: goals are checked
 and followed like reference_path messages, feedback (distance_to_goal,
 speed) at 10 Hz, a new goal preempts the running one (which is aborted),
-a cancel stops the robot. Imported only where nav2_msgs is installed."""
+a cancel stops the robot. The progress check is the node's PathFollower's,
+on this server's 10 Hz wall-clock timer. Imported only where nav2_msgs is
+installed."""
 import time
 
 from nav2_msgs.action import FollowPath
@@ -23,12 +25,10 @@ def key(handle):
 
 
 class Goal:
-    """A running goal: its handle, the Future its execution awaits, and its
-    progress (the best distance to the goal so far, and since when)."""
+    """A running goal: its handle, and the Future its execution awaits."""
 
     def __init__(self, handle, outcome):
         self.handle, self.outcome = handle, outcome
-        self.best_m, self.since = float('inf'), time.monotonic()
 
 
 class FollowPathServer:
@@ -46,9 +46,10 @@ class FollowPathServer:
     def accepted(self, handle):
         for other in [g.handle for g in self.running.values()]:   # preemption: the newest wins
             self.node.get_logger().info('follow_path: a new goal preempts the running one')
-            tr = self.node.tracking
-            if tr is not None and tr.goal is other:
-                tr.goal, tr.preempted = None, True   # driven on until the new goal starts or fails
+            node = self.node
+            if node.goal is other:     # driven on until the new goal starts or fails
+                node.goal, node.preempted = None, True
+                node.follower.drop_goal()
             self.finish(other, ('aborted', 0, 'preempted by a new goal'))
         handle.execute()
 
@@ -80,8 +81,7 @@ class FollowPathServer:
             node.follow(handle.request.path, goal=handle)
         except ValueError as exc:
             node.get_logger().error(f'follow_path: goal refused: {exc}')
-            tr = node.tracking
-            if tr is not None and tr.preempted:    # the goal it preempted must not drive on
+            if node.preempted:    # the goal it preempted must not drive on
                 node.stop('the preempting goal was refused')
             code = 'TF_ERROR' if isinstance(exc, TransformMissing) else 'INVALID_PATH'
             return self.result(handle, ('aborted', code, str(exc)))
@@ -106,8 +106,8 @@ class FollowPathServer:
 
     def poll(self):
         """Cancel requests, from the control loop and the timer: stop at once."""
-        tr = self.node.tracking
-        if tr is not None and tr.goal is not None and tr.goal.is_cancel_requested:
+        goal = self.node.goal
+        if goal is not None and goal.is_cancel_requested:
             self.node.get_logger().info('follow_path: cancelled: stopping')
             self.node.stop('cancelled', ('canceled', 0, 'cancelled'))
         for goal in [g for g in self.running.values() if g.handle.is_cancel_requested]:
@@ -115,8 +115,8 @@ class FollowPathServer:
 
     def on_timer(self):
         self.poll()
-        node, tr = self.node, self.node.tracking
-        goal = None if tr is None or tr.goal is None else self.running.get(key(tr.goal))
+        node = self.node
+        goal = None if node.goal is None else self.running.get(key(node.goal))
         if goal is None:
             return
         now = time.monotonic()
@@ -124,17 +124,13 @@ class FollowPathServer:
             node.stop('odometry stale', ('aborted', 'FAILED_TO_MAKE_PROGRESS', 'no odometry for '
                                          f'{ODOMETRY_STALE_S:g} s'))
             return
-        pose = node.robot_pose(tr.frame)
+        pose = node.robot_pose(node.path_frame)
         if pose is None:
             return
-        remaining = tr.distance_to_goal(pose[0], pose[1])
+        remaining, outcome = node.follower.progress(pose[0], pose[1], now)
         feedback = FollowPath.Feedback()
         feedback.distance_to_goal = float(remaining)
         feedback.speed = float(node.speed[0])
-        tr.goal.publish_feedback(feedback)
-        if remaining < goal.best_m - node.p['min_progress_m']:
-            goal.best_m, goal.since = remaining, now
-        elif now - goal.since > node.p['progress_timeout_s']:
-            node.stop('no progress', ('aborted', 'FAILED_TO_MAKE_PROGRESS',
-                                      f"{remaining:.2f} m to go and no {node.p['min_progress_m']:g} m "
-                                      f"of progress in {node.p['progress_timeout_s']:g} s"))
+        goal.handle.publish_feedback(feedback)
+        if outcome.ended:
+            node.end_path(outcome)

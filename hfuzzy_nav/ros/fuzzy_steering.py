@@ -9,9 +9,10 @@ installed), in the odometry frame or in `map_frame_id` through map -> odom
 from /tf. A timed path (pose stamps increasing) is followed as stamped; an
 untimed one (stamps zero or all equal: a planner's, RViz's) gets a time law
 along its arc length (core.path_timing) from the robot's nearest point and
-speed. Every command is limited in speed and acceleration
-(core.command_limits); stops (path done, cancel, deactivation, mode switch)
-are sent at once.
+speed. What to command and when a path ends is core.path_follower's: this
+node maps messages, parameters and goals onto it. Every command is limited
+in speed and acceleration (core.command_limits); stops (path done, cancel,
+deactivation, mode switch) are sent at once.
 
 A command is computed for each odometry message (at most one per
 sample_time_s of its stamps), for the reference at the odometry's stamp: the
@@ -20,7 +21,6 @@ loop runs at the encoders' pace, and stops commanding when odometry stops
 import math
 import time
 
-import numpy as np
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry, Path
@@ -28,7 +28,8 @@ from rclpy.event_handler import SubscriptionEventCallbacks
 
 from hfuzzy_nav.core.command_limits import CommandLimiter
 from hfuzzy_nav.core.frames import compose
-from hfuzzy_nav.core.path_timing import SpeedLimits, is_untimed, timed_reference
+from hfuzzy_nav.core.path_follower import FAILED, SUCCEEDED, PathFollower
+from hfuzzy_nav.core.path_timing import is_untimed
 from hfuzzy_nav.ros.common import HfuzzyNode, run, within
 from hfuzzy_nav.ros.conversions import (MAX_COORDINATE_M, path_arrays, planar_pose,
                                         reference_to_path, s_to_stamp, stamp_to_s,
@@ -43,30 +44,6 @@ IDLE_ZERO_COMMANDS = 5  # zero Twists sent when a path ends, before going silent
 DUPLICATE_WINDOW_S = 1.0   # a latched path arrives on both subscriptions within this
 MAX_RELAY_INTERVAL_S = 0.5   # velocity mode: a longer gap between cmd_vel_in counts as this
 LIMIT_KEYS = ('max_speed_mps', 'max_rate_radps', 'max_accel_mps2', 'max_angular_accel_radps2')
-TIME_LAW_KEYS = ('max_speed_mps', 'max_rate_radps', 'max_accel_mps2', 'max_lateral_accel_mps2')
-
-
-class Tracking:
-    """The path being followed: its reference (times from start_s) in `frame`;
-    an untimed one keeps its points, to be timed again when the limits change."""
-
-    def __init__(self, reference, start_s, frame, untimed, goal=None, points=None):
-        self.reference, self.start_s, self.frame = reference, start_s, frame
-        self.untimed, self.goal, self.path_xy = untimed, goal, points
-        self.preempted = False
-        gx, gy, _, _ = reference.path_points()
-        self.points = (gx, gy)
-        along = np.concatenate([[0.0], np.cumsum(np.hypot(np.diff(gx), np.diff(gy)))])
-        self.remaining = along[-1] - along      # arc length left from each point
-
-    def distance_to_goal(self, x, y):
-        """Arc length left from the path point nearest (x, y)."""
-        gx, gy = self.points
-        i = int(((gx - x) ** 2 + (gy - y) ** 2).argmin())
-        return float(self.remaining[i])
-
-    def end_xy(self):
-        return float(self.reference.x[-1]), float(self.reference.y[-1])
 
 
 class FuzzySteeringNode(HfuzzyNode):
@@ -76,8 +53,10 @@ class FuzzySteeringNode(HfuzzyNode):
     def __init__(self):
         super().__init__()
         self.presets = PresetParameters(self, self.entry.preset_sections)
-        self.steering = self.presets.preset.make_steering()
-        self.tracking = None       # Tracking
+        self.follower = PathFollower(self.p, self.presets.preset.make_steering())
+        self.goal = None           # the follow_path goal handle whose path is followed
+        self.path_frame = None     # the frame of the path followed
+        self.preempted = False     # it is a preempted goal's: driven on until the new goal starts
         self.pose = None           # (x, y, theta) from odom, odometry frame
         self.speed = (0.0, 0.0)    # measured (v, w) from odom
         self.odom_s = None         # the last odometry stamp
@@ -122,13 +101,10 @@ class FuzzySteeringNode(HfuzzyNode):
         if reason:
             return accept(False, reason)
         if preset is not None:
-            self.steering = preset.make_steering()
-            if self.tracking is not None:
-                self.steering.set_reference(self.tracking.reference)
+            self.follower.set_steering(preset.make_steering())
         if updates.get('mode', self.p['mode']) != self.p['mode']:
             self.get_logger().info(f"mode: {self.p['mode']} -> {updates['mode']}")
-            tr = self.tracking
-            if tr is not None and tr.goal is not None:
+            if self.goal is not None:
                 self.stop('mode switched', ('aborted', 0, f"mode switched to {updates['mode']}"))
             else:   # a topic path pauses: back in position mode, it goes on at its own times
                 self.zeros_left = IDLE_ZERO_COMMANDS   # stop what the old mode commanded
@@ -138,9 +114,8 @@ class FuzzySteeringNode(HfuzzyNode):
             last = self.limiter.last
             self.limiter = CommandLimiter(*(self.p[k] for k in LIMIT_KEYS))
             self.limiter.reset(*last)
-        tr = self.tracking
-        if tr is not None and tr.untimed and any(k in updates for k in TIME_LAW_KEYS):
-            self.retime(tr)      # the rest of an untimed path, at the new limits
+        if self.follower.set_parameters(updates):
+            self.retime()        # the rest of an untimed path, at the new limits
         self.map_to_odom.timeout_s = self.p['transform_timeout_s']
         return accept()
 
@@ -153,17 +128,17 @@ class FuzzySteeringNode(HfuzzyNode):
             return        # a transient-local publisher's path, on the other subscription too
         self.recent_paths.append((msg, via, now))
         if not msg.poses:
-            if self.tracking is not None and self.tracking.goal is not None:
+            if self.goal is not None:
                 self.drop('reference_path', 'an empty path does not cancel a follow_path goal: '
                           'cancel the goal')
-            elif self.tracking is not None:
+            elif self.follower.following:
                 self.get_logger().info('reference path cancelled')
                 self.stop('cancelled')
             return
         if not self.active:
             self.drop('reference_path', 'not active (managed: configure and activate first)')
             return
-        if self.tracking is not None and self.tracking.goal is not None:
+        if self.goal is not None:
             self.drop('reference_path', 'a follow_path goal is running: cancel it first')
             return
         try:
@@ -185,45 +160,36 @@ class FuzzySteeringNode(HfuzzyNode):
                                    f"transform on /tf (within transform_timeout_s "
                                    f"{self.p['transform_timeout_s']:g} s)")
         t, xs, ys, th = path_arrays(msg)
+        was_idle = not self.follower.following
         untimed = is_untimed(t)
         if untimed:
-            reference, start_s = self.time_law(xs, ys, frame)
+            self.follower.set_untimed_path(xs, ys, self.robot_pose(frame), self.speed[0],
+                                           self.odom_s, goal=goal is not None)
         else:
-            reference, start_s = timed_path_to_reference(t, xs, ys, th)
-        was_idle = self.tracking is None
-        self.steering.set_reference(reference)
-        self.tracking = Tracking(reference, start_s, frame, untimed, goal,
-                                 (xs, ys) if untimed else None)
+            self.follower.set_timed_path(*timed_path_to_reference(t, xs, ys, th),
+                                         goal=goal is not None)
+        self.goal, self.path_frame, self.preempted = goal, frame, False
         self.zeros_left = 0
         if was_idle:
             self.limiter.reset(*self.speed)   # ramp from what the robot does now
-        self.followed_pub.publish(reference_to_path(reference, start_s, frame))
+        reference = self.follower.reference
+        self.followed_pub.publish(reference_to_path(reference, self.follower.start_s, frame))
         self.get_logger().info(f"tracking {'an untimed' if untimed else 'a'} path of "
                                f'{len(msg.poses)} poses in {frame!r} over '
                                f'{reference.end_time_s:.1f} s')
-        return self.tracking
 
-    def time_law(self, xs, ys, frame):
-        """(reference, start time) of an untimed path: from the robot's nearest
-        point and speed now, at the limits (core.path_timing)."""
-        robot = self.robot_pose(frame)
-        if robot is None or self.odom_s is None:
-            raise ValueError('an untimed path starts at the robot: no odometry yet')
-        p = self.p
-        limits = SpeedLimits(p['max_speed_mps'], p['max_accel_mps2'], p['max_lateral_accel_mps2'],
-                             p['max_rate_radps'])
-        return timed_reference(xs, ys, limits, robot[:2], max(0.0, self.speed[0])), self.odom_s
-
-    def retime(self, tr):
+    def retime(self):
+        """The rest of the untimed path timed again from the robot now, at the limits."""
         try:
-            tr.reference, tr.start_s = self.time_law(*tr.path_xy, tr.frame)
+            self.follower.retime(self.robot_pose(self.path_frame), self.speed[0], self.odom_s)
         except ValueError as exc:
             self.get_logger().warning(f'the path could not be timed again: {exc}')
             return
-        self.steering.set_reference(tr.reference)
-        self.followed_pub.publish(reference_to_path(tr.reference, tr.start_s, tr.frame))
+        reference = self.follower.reference
+        self.followed_pub.publish(reference_to_path(reference, self.follower.start_s,
+                                                    self.path_frame))
         self.get_logger().info(f'limits changed: the rest of the path timed again over '
-                               f'{tr.reference.end_time_s:.1f} s')
+                               f'{reference.end_time_s:.1f} s')
 
     def robot_pose(self, frame):
         """The robot's pose in `frame` (the odometry frame, or the map frame
@@ -237,13 +203,23 @@ class FuzzySteeringNode(HfuzzyNode):
 
     def stop(self, why, outcome=None):
         """End tracking (the goal, if any, ends with `outcome`) and send zeros at once."""
-        tracking, self.tracking = self.tracking, None
+        goal, self.goal = self.goal, None
+        self.follower.clear()
+        self.path_frame, self.preempted = None, False
         self.zeros_left = IDLE_ZERO_COMMANDS
         self.limiter.reset()
         self.send(0.0, 0.0, self.odom_s)
         self.zeros_left -= 1
-        if tracking is not None and tracking.goal is not None and self.follow_path is not None:
-            self.follow_path.finish(tracking.goal, outcome or ('aborted', 0, why))
+        if goal is not None and self.follow_path is not None:
+            self.follow_path.finish(goal, outcome or ('aborted', 0, why))
+
+    def end_path(self, outcome):
+        """Stop on an ended Outcome of the follower; a goal ends with it."""
+        if outcome.status == FAILED:
+            self.stop(outcome.reason, ('aborted', outcome.code, outcome.reason))
+            return
+        self.get_logger().info(outcome.reason)
+        self.stop(outcome.status, ('succeeded', 0, '') if outcome.status == SUCCEEDED else None)
 
     def on_inactive(self):
         self.stop('deactivated', ('aborted', 0, 'the controller was deactivated'))
@@ -305,52 +281,36 @@ class FuzzySteeringNode(HfuzzyNode):
             self.zeros_left -= 1
             self.send(0.0, 0.0, stamp_s)
             return
-        tr = self.tracking
-        if self.p['mode'] != 'position' or tr is None or not self.active:
+        frame = self.path_frame
+        if self.p['mode'] != 'position' or not self.follower.following or not self.active:
             return
-        pose = self.robot_pose(tr.frame)
+        pose = self.robot_pose(frame)
         if pose is None:
-            self.get_logger().error(f"{tr.frame} -> {self.p['frame_id']} is stale or gone: stopping")
-            self.stop(f'no {tr.frame} -> odometry transform',
-                      ('aborted', 'TF_ERROR', f"the {tr.frame} -> {self.p['frame_id']} transform is "
+            self.get_logger().error(f"{frame} -> {self.p['frame_id']} is stale or gone: stopping")
+            self.stop(f'no {frame} -> odometry transform',
+                      ('aborted', 'TF_ERROR', f"the {frame} -> {self.p['frame_id']} transform is "
                        'stale or gone'))
             return
-        t = stamp_s - tr.start_s
-        end = tr.reference.end_time_s
-        if t >= end and tr.goal is not None:
-            gap = math.hypot(pose[0] - tr.end_xy()[0], pose[1] - tr.end_xy()[1])
-            if gap <= self.p['goal_tolerance_m']:
-                self.get_logger().info(f'goal reached ({gap:.3f} m from the last pose)')
-                self.stop('reached', ('succeeded', 0, ''))
-                return
-            if t > end + self.p['done_after_s']:
-                self.stop('late', ('aborted', 'PATIENCE_EXCEEDED',
-                                   f'{gap:.2f} m from the goal {self.p["done_after_s"]:g} s after '
-                                   'the reference ended'))
-                return
-        elif t > end + self.p['done_after_s']:
-            self.get_logger().info('reference path done')
-            self.stop('done')
+        v, w, outcome = self.follower.compute_velocity_commands(pose, stamp_s)
+        if outcome.ended:
+            self.end_path(outcome)
             return
-        rx, ry, rth, rv, rw = tr.reference.at(t)
-        v, w = self.steering.command(*pose, rx, ry, rth, rv, rw)
-        if not (math.isfinite(v) and math.isfinite(w)):
-            self.drop('command', 'the steering law gave a non-finite command')
-            v, w = 0.0, 0.0
+        if outcome.reason:
+            self.drop('command', outcome.reason)
         self.send(*self.limiter.limit(v, w, dt_s), stamp_s)
 
     def diagnostic_values(self):
         now = self.get_clock().now().nanoseconds * 1e-9
-        tr = self.tracking
+        follower = self.follower
         wall_age = None if self.odom_wall_s is None else time.monotonic() - self.odom_wall_s
         values = {'mode': self.p['mode'], 'active': self.active,
                   'odom age s': 'never' if self.odom_s is None else f'{now - self.odom_s:.3f}',
                   'odom wall age s': 'never' if wall_age is None else f'{wall_age:.3f}',
-                  'tracking': 'no' if tr is None else
-                  f"{'goal' if tr.goal else 'topic'} path in {tr.frame}, "
-                  f"{'untimed' if tr.untimed else 'timed'}",
+                  'tracking': 'no' if not follower.following else
+                  f"{'goal' if self.goal is not None else 'topic'} path in {self.path_frame}, "
+                  f"{'untimed' if follower.untimed else 'timed'}",
                   'command limited': self.limiter.limited}
-        if tr is not None and (wall_age is None or wall_age > 0.5):
+        if follower.following and (wall_age is None or wall_age > 0.5):
             return DiagnosticStatus.ERROR, 'tracking but odometry is stale', values
         return DiagnosticStatus.OK, 'running', values
 

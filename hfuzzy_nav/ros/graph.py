@@ -4,16 +4,16 @@ reads), and what one run of a scenario gives each node (parameters that
 depend on the scenario and the preset, remaps under a namespace).
 `hfuzzy-nav launch` and `launch/sim.launch.py` are both built from
 `plan()`. Plain data: no rclpy here, so the launch file, the README's
-tables and the tests read it without a ROS graph."""
+tables and the tests read it without a ROS graph; and light (the presets
+and the robot description, with numpy, are imported where they are used),
+so the help of `hfuzzy-nav` takes its descriptions from here quickly."""
 import re
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from hfuzzy_nav.core.config import config_dir
-from hfuzzy_nav.core.presets import PRESET_SCHEMA, preset_path
 from hfuzzy_nav.core.errors import ConfigError
 from hfuzzy_nav.core.schema import Param, Schema, flatten, name_matches, nearest
-from hfuzzy_nav.core.robot import ROBOT_SCHEMA, load_robot_dict
 
 PACKAGE = 'hfuzzy_nav'
 MODES = ('position', 'velocity')
@@ -54,9 +54,16 @@ MANAGED = Param('managed', 'bool', '', 'a lifecycle node that waits for configur
 CMD_VEL_STAMPED = Param('cmd_vel_stamped', 'bool', '', 'cmd_vel is geometry_msgs/TwistStamped '
                         '(Jazzy diff_drive_controller) instead of Twist', default=False,
                         read_only=True)
-CONTROLLER_PRESET = Param('controller_preset', 'string', '',
-                          'controller preset: paper, enhanced, kanayama, pure_pursuit or a path '
-                          'to a preset .yaml', default='paper', read_only=True)
+
+
+def preset_names():
+    """The built-in controller presets: the files of config/controllers/, sorted."""
+    return sorted(p.stem for p in (config_dir() / 'controllers').glob('*.yaml'))
+
+
+CONTROLLER = Param('controller', 'string', '', 'controller preset: '
+                   + ', '.join([*preset_names(), 'or a path to a preset .yaml']),
+                   default='paper', read_only=True)
 
 
 def _pose(what):
@@ -82,7 +89,7 @@ class NodeEntry:
     summary: str
     schema: Schema                # its own parameters
     robot_keys: tuple = ()        # robot description keys it reads (the plant: all)
-    preset_sections: tuple = ()   # preset key prefixes it reads, with controller_preset
+    preset_sections: tuple = ()   # preset key prefixes it reads, with controller
     sim_time: bool = True         # False: the plant, which is the clock
     in_run: bool = True           # False: not part of a scenario run (plan() skips it)
 
@@ -276,7 +283,7 @@ class GraphArgs:
     """What one run of the graph is made of: the launch file's arguments and
     the launcher's options, the same names in both."""
     scenario: str = 's_curve'
-    controller_preset: str = 'paper'
+    controller: str = 'paper'
     namespace: str = ''
     params_file: str = ''            # '' = config/hfuzzy_nav.params.yaml
     real_time_factor: float = 1.0
@@ -323,6 +330,7 @@ def normalise_namespace(namespace):
 
 def plan(args, scenario):
     """The LaunchedNodes of one run of `scenario` (a loaded core.scenarios.Scenario)."""
+    from hfuzzy_nav.core.robot import ROBOT_SCHEMA, load_robot_dict
     ns = normalise_namespace(args.namespace)
     params_file = args.params_file or str(default_params_file())
     remaps = _namespaced(ns, '/clock', '/tf', '/tf_static')   # several simulated robots, one domain
@@ -352,7 +360,7 @@ def plan(args, scenario):
             continue
         parameters = {'use_sim_time': entry.sim_time}
         if entry.preset_sections:
-            parameters['controller_preset'] = args.controller_preset
+            parameters[CONTROLLER.name] = args.controller
         if robot and entry.robot_keys:
             keys = ROBOT_SCHEMA.names() if entry.robot_keys == ('*',) else entry.robot_keys
             parameters.update({k: robot[k] for k in keys if k in robot})
@@ -374,7 +382,7 @@ class RobotArgs:
     supply_voltage_V: str
     left_joint: str
     right_joint: str
-    controller_preset: str = 'paper'
+    controller: str = 'paper'
     namespace: str = ''
     params_file: str = ''            # '' = none: the schema's defaults (cautious limits)
     cmd_vel_stamped: str = 'true'
@@ -383,13 +391,16 @@ class RobotArgs:
     use_sim_time: str = 'false'
 
 
-ROBOT_ARG_PARAMS = {
-    'wheel_radius_m': ROBOT_SCHEMA.by_name['wheel_radius_m'],
-    'half_track_m': ROBOT_SCHEMA.by_name['half_track_m'],
-    'supply_voltage_V': ROBOT_SCHEMA.by_name['supply_voltage_V'],
-    'left_joint': JOINT_NAMES[0], 'right_joint': JOINT_NAMES[1],
-    'controller_preset': CONTROLLER_PRESET, 'cmd_vel_stamped': CMD_VEL_STAMPED, 'managed': MANAGED,
-}
+def robot_arg_params():
+    """{RobotArgs field: the parameter it sets} of the checked arguments."""
+    from hfuzzy_nav.core.robot import ROBOT_SCHEMA
+    return {
+        'wheel_radius_m': ROBOT_SCHEMA.by_name['wheel_radius_m'],
+        'half_track_m': ROBOT_SCHEMA.by_name['half_track_m'],
+        'supply_voltage_V': ROBOT_SCHEMA.by_name['supply_voltage_V'],
+        'left_joint': JOINT_NAMES[0], 'right_joint': JOINT_NAMES[1],
+        'controller': CONTROLLER, 'cmd_vel_stamped': CMD_VEL_STAMPED, 'managed': MANAGED,
+    }
 
 
 def _robot_value(name, raw):
@@ -398,7 +409,7 @@ def _robot_value(name, raw):
     if name == 'use_sim_time':
         param = Param('use_sim_time', 'bool', '', '', default=False)
         return param.check(_bool(raw, name), 'launch argument', name)
-    param = ROBOT_ARG_PARAMS[name]
+    param = robot_arg_params()[name]
     value = raw
     if param.kind == 'double':
         try:
@@ -428,12 +439,13 @@ def plan_robot(args):
     if v['left_joint'] == v['right_joint']:
         raise ConfigError('launch argument', 'right_joint', f"{v['right_joint']!r} is also the "
                           'left_joint: the wheels need joints of their own')
-    preset_path(v['controller_preset'], 'launch argument controller_preset')   # exists, or the reason
+    from hfuzzy_nav.core.presets import preset_path
+    preset_path(v['controller'], 'launch argument controller')   # exists, or the reason
     ns = normalise_namespace(args.namespace)
     files = (args.params_file,) if args.params_file else ()
     robot = {k: v[k] for k in ('wheel_radius_m', 'half_track_m')}
     joints = {k: v[k] for k in ('left_joint', 'right_joint')}
-    common = {'use_sim_time': v['use_sim_time'], 'controller_preset': v['controller_preset']}
+    common = {'use_sim_time': v['use_sim_time'], CONTROLLER.name: v['controller']}
     given = {
         'odometry': dict(common, **robot, **joints),
         'fuzzy_steering': dict(common, cmd_vel_stamped=v['cmd_vel_stamped'], managed=v['managed']),
@@ -454,7 +466,9 @@ def every_parameter_name():
     """Every parameter some node of the graph declares, for spotting typos in a
     params file: node schemas, the robot description and the preset keys
     (families as patterns)."""
-    names = {CONTROLLER_PRESET.name, 'use_sim_time'}
+    from hfuzzy_nav.core.presets import PRESET_SCHEMA
+    from hfuzzy_nav.core.robot import ROBOT_SCHEMA
+    names = {CONTROLLER.name, 'use_sim_time'}
     sections = set()
     for entry in NODES:
         names.update(entry.schema.names())
@@ -467,10 +481,12 @@ def every_parameter_name():
 
 def node_parameter_names(entry):
     """The names (families as patterns) `entry` declares."""
+    from hfuzzy_nav.core.presets import PRESET_SCHEMA
+    from hfuzzy_nav.core.robot import ROBOT_SCHEMA
     names = set(entry.schema.names()) | {'use_sim_time'}
     names.update(ROBOT_SCHEMA.names() if entry.robot_keys == ('*',) else entry.robot_keys)
     if entry.preset_sections:
-        names.add(CONTROLLER_PRESET.name)
+        names.add(CONTROLLER.name)
         names.update(n for n in PRESET_SCHEMA.names()
                      if any(n == s or n.startswith(s + '.') for s in entry.preset_sections))
     return names

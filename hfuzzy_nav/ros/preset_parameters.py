@@ -1,4 +1,4 @@
-"""A controller preset exposed as ROS parameters: `controller_preset`
+"""A controller preset exposed as ROS parameters: `controller`
 selects the file, and each of its keys under the node's sections
 (steering.lookahead_m, ...) is a parameter of its own, declared from
 PRESET_SCHEMA with the preset's value as default, so a params file or a
@@ -8,18 +8,18 @@ from hfuzzy_nav.core.errors import ConfigError, HfuzzyError
 from hfuzzy_nav.core.presets import PRESET_SCHEMA, ControllerPreset, load_preset_dict, preset_path
 from hfuzzy_nav.core.schema import flatten
 from hfuzzy_nav.ros.common import StartupError
-from hfuzzy_nav.ros.graph import CONTROLLER_PRESET
+from hfuzzy_nav.ros.graph import CONTROLLER
 from hfuzzy_nav.ros.parameters import check_updates, declare
 
-SOURCE = f'parameter {CONTROLLER_PRESET.name}'
+SOURCE = f'parameter {CONTROLLER.name}'
 
 
 class PresetParameters:
-    """Declares `controller_preset` and the preset's keys under `sections` on
+    """Declares `controller` and the preset's keys under `sections` on
     `node`; keeps the ControllerPreset they describe."""
 
     def __init__(self, node, sections):
-        name = declare(node, [CONTROLLER_PRESET])[CONTROLLER_PRESET.name]
+        name = declare(node, [CONTROLLER])[CONTROLLER.name]
         try:
             path = preset_path(name, SOURCE)
             data = load_preset_dict(path)
@@ -32,7 +32,7 @@ class PresetParameters:
                 if any(k == s or k.startswith(s + '.') for s in sections)}
         keys = {k: PRESET_SCHEMA.find(k) for k in mine}
         values = declare(node, [(p, k) for k, p in keys.items()], mine)
-        self.params = dict(keys, **{CONTROLLER_PRESET.name: CONTROLLER_PRESET})
+        self.params = dict(keys, **{CONTROLLER.name: CONTROLLER})
         changed = {k: v for k, v in values.items() if v != mine[k]}
         try:
             self.preset = preset.with_updates(changed) if changed else preset

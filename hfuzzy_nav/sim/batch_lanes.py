@@ -13,7 +13,7 @@ from hfuzzy_nav.core.dead_reckoning import odometry_step
 from hfuzzy_nav.core.formula import formula
 from hfuzzy_nav.core.steering import fuzzy_steering_command
 from hfuzzy_nav.core.velocity_control import fuzzy_wheel_voltages
-from sim_plant.dynamics import plant_step
+from sim_plant.dynamics import plant_steps
 from sim_plant.encoders import encoder_reading
 
 STEER_FUZZY, STEER_KANAYAMA, STEER_PURE_PURSUIT = 0, 1, 2
@@ -29,11 +29,11 @@ def run_steps(k0, k1, lanes, ts, substeps, exact_arc,
               plant_c, plant_s, enc_tick, enc_std, normals, normal_at,
               odom_r, odom_b, odom,
               ref, ref_row, ref_rows, position,
-              steer_kind, fs_lo, fs_hi, fs_a, fs_b, fs_c, fs_nr, fs_clo, fs_chi, fs_ca, fs_cb,
-              fs_cc, fs_nc, fs_centres, fs_product, fs_lookahead, fs_feedforward, fs_nominal,
+              steer_kind, fs_lo, fs_hi, fs_a, fs_b, fs_c, fs_nr, fs_rpart, fs_clo, fs_chi, fs_ca,
+              fs_cb, fs_cc, fs_nc, fs_cpart, fs_centres, fs_product, fs_lookahead, fs_feedforward, fs_nominal,
               kanayama, pp, pp_x, pp_y, pp_s, pp_n, pp_last, pp_search,
-              loop_kind, vl_lo, vl_hi, vl_a, vl_b, vl_c, vl_nr, vl_clo, vl_chi, vl_ca, vl_cb,
-              vl_cc, vl_nc, vl_centres, vl_product, vl_linear, vl_angular, vl_state, supply,
+              loop_kind, vl_lo, vl_hi, vl_a, vl_b, vl_c, vl_nr, vl_rpart, vl_clo, vl_chi, vl_ca,
+              vl_cb, vl_cc, vl_nc, vl_cpart, vl_centres, vl_product, vl_linear, vl_angular, vl_state, supply,
               pi, pi_integral, mu_r, mu_c, out, log, log_at, saturated, n_of_lane):
     """Control steps k0 .. k1 - 1 of every lane, in place on the state arrays.
     ref[ref_row[k] + step] is lane k's reference (x, y, theta, v, w) at a step
@@ -43,54 +43,59 @@ def run_steps(k0, k1, lanes, ts, substeps, exact_arc,
     with a wheel at the supply."""
     for k in range(lanes):
         c = plant_c[k]
-        s = plant_s[k]
-        o = odom[k]
+        # The lane's state in locals for the block (stored back at its end).
+        st, sx, sy, sth, sv, sw, sil, sir, slw, srw = plant_s[k]
+        ox, oy, oth, ov, ow, has_last, last_l, last_r = odom[k]
+        tick, std = enc_tick[k], enc_std[k]
         for step in range(k0, k1):
             j = step - k0
-            left = encoder_reading(s[8], enc_tick[k], enc_std[k], normals[k, normal_at + 2 * j])
-            right = encoder_reading(s[9], enc_tick[k], enc_std[k],
-                                    normals[k, normal_at + 2 * j + 1])
-            if o[5] != 0.0:
-                o[0], o[1], o[2], o[3], o[4], _, _ = odometry_step(
-                    left, right, o[6], o[7], ts, odom_r[k], odom_b[k], exact_arc, o[0], o[1],
-                    o[2])
-            o[5], o[6], o[7] = 1.0, left, right
+            left = encoder_reading(slw, tick, std, normals[k, normal_at + 2 * j])
+            right = encoder_reading(srw, tick, std, normals[k, normal_at + 2 * j + 1])
+            if has_last != 0.0:
+                ox, oy, oth, ov, ow, _, _ = odometry_step(left, right, last_l, last_r, ts,
+                                                          odom_r[k], odom_b[k], exact_arc, ox,
+                                                          oy, oth)
+            has_last, last_l, last_r = 1.0, left, right
             row = ref_row[k] + (step if step < ref_rows[k] else ref_rows[k] - 1)
             rx, ry, rth, rv, rw = ref[row, 0], ref[row, 1], ref[row, 2], ref[row, 3], ref[row, 4]
             v_d, w_d = rv, rw
             if position[k]:
                 if steer_kind == STEER_FUZZY:
                     v_d, w_d = fuzzy_steering_command(
-                        o[0], o[1], o[2], rx, ry, rth, rv, rw, fs_lookahead[k],
-                        fs_feedforward[k], fs_nominal[k, 0], fs_nominal[k, 1], fs_lo[k],
-                        fs_hi[k], fs_a[k], fs_b[k], fs_c[k], fs_nr, fs_clo[k], fs_chi[k],
-                        fs_ca[k], fs_cb[k], fs_cc[k], fs_nc, fs_centres[k], 2, fs_product,
-                        mu_r, mu_c, out)
+                        ox, oy, oth, rx, ry, rth, rv, rw, fs_lookahead[k], fs_feedforward[k],
+                        fs_nominal[k, 0], fs_nominal[k, 1], fs_lo[k], fs_hi[k], fs_a[k],
+                        fs_b[k], fs_c[k], fs_nr, fs_rpart, fs_clo[k], fs_chi[k], fs_ca[k],
+                        fs_cb[k], fs_cc[k], fs_nc, fs_cpart, fs_centres[k], 2, fs_product, mu_r,
+                        mu_c, out)
                 elif steer_kind == STEER_KANAYAMA:
-                    v_d, w_d = kanayama_command(o[0], o[1], o[2], rx, ry, rth, rv, rw,
+                    v_d, w_d = kanayama_command(ox, oy, oth, rx, ry, rth, rv, rw,
                                                 kanayama[k, 0], kanayama[k, 1], kanayama[k, 2])
                 else:
                     g = pp_n[k, 1]
                     v_d, w_d, pp_last[k] = pure_pursuit_command(
-                        o[0], o[1], o[2], rx, ry, rth, rv, pp[k, 0], pp[k, 1], pp[k, 2],
-                        pp[k, 3], pp[k, 4], pp[k, 5], pp_x[g], pp_y[g], pp_s[g], pp_n[k, 0],
-                        pp_last[k], pp_search)
+                        ox, oy, oth, rx, ry, rth, rv, pp[k, 0], pp[k, 1], pp[k, 2], pp[k, 3],
+                        pp[k, 4], pp[k, 5], pp_x[g], pp_y[g], pp_s[g], pp_n[k, 0], pp_last[k],
+                        pp_search)
             if loop_kind == LOOP_FUZZY:
                 u_l, u_r, _, _ = fuzzy_wheel_voltages(
-                    v_d, w_d, o[3], o[4], ts, ts, supply[k], vl_state[k], vl_linear[k],
+                    v_d, w_d, ov, ow, ts, ts, supply[k], vl_state[k], vl_linear[k],
                     vl_angular[k], vl_lo[k], vl_hi[k], vl_a[k], vl_b[k], vl_c[k], vl_nr,
-                    vl_clo[k], vl_chi[k], vl_ca[k], vl_cb[k], vl_cc[k], vl_nc, vl_centres[k], 1,
-                    vl_product, mu_r, mu_c, out)
+                    vl_rpart, vl_clo[k], vl_chi[k], vl_ca[k], vl_cb[k], vl_cc[k], vl_nc, vl_cpart,
+                    vl_centres[k], 1, vl_product, mu_r, mu_c, out)
             else:
                 u_l, u_r, _, _ = pi_wheel_voltages(
-                    v_d, w_d, o[3], o[4], ts, pi[k, 0], pi[k, 1], pi[k, 2], pi[k, 3], pi[k, 4],
+                    v_d, w_d, ov, ow, ts, pi[k, 0], pi[k, 1], pi[k, 2], pi[k, 3], pi[k, 4],
                     supply[k], pi_integral[k])
             at = step - log_at
-            log[0, k, at], log[1, k, at], log[2, k, at] = s[1], s[2], s[3]
-            log[3, k, at], log[4, k, at] = s[4], s[5]
+            log[0, k, at], log[1, k, at], log[2, k, at] = sx, sy, sth
+            log[3, k, at], log[4, k, at] = sv, sw
             if step < n_of_lane[k] and (abs(u_l) >= supply[k] or abs(u_r) >= supply[k]):
                 saturated[k] += 1
-            for _ in range(substeps):
-                s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9] = plant_step(
-                    c, s[0], s[1], s[2], s[3], s[4], s[5], s[6], s[7], s[8], s[9], u_l, u_r,
-                    u_l, u_r, False)
+            st, sx, sy, sth, sv, sw, sil, sir, slw, srw = plant_steps(
+                c, substeps, st, sx, sy, sth, sv, sw, sil, sir, slw, srw, u_l, u_r, u_l, u_r,
+                False)
+        plant_s[k, 0], plant_s[k, 1], plant_s[k, 2], plant_s[k, 3] = st, sx, sy, sth
+        plant_s[k, 4], plant_s[k, 5], plant_s[k, 6], plant_s[k, 7] = sv, sw, sil, sir
+        plant_s[k, 8], plant_s[k, 9] = slw, srw
+        odom[k, 0], odom[k, 1], odom[k, 2], odom[k, 3] = ox, oy, oth, ov
+        odom[k, 4], odom[k, 5], odom[k, 6], odom[k, 7] = ow, has_last, last_l, last_r

@@ -25,7 +25,6 @@ from sim_plant.encoders import NormalStream, encoder_constants
 __all__ = ['BatchResult', 'RunInputs', 'simulate_batch', 'saturated_fraction']
 
 MAX_LANES = 10_000        # per lockstep batch: the logs take 40 bytes per lane and sample
-LOG_BLOCK = 32            # samples logged step-major, then moved lane-major in one copy
 
 
 @dataclass
@@ -44,7 +43,8 @@ class BatchResult:
 def structure_key(preset):
     """What lanes of one batch must share: everything but the values."""
     def system(s):
-        return (len(s.rows.abc), len(s.columns.abc), len(s.centres), s.inference)
+        return (len(s.rows.abc), len(s.columns.abc), len(s.centres), s.inference,
+                s.rows.is_partition, s.columns.is_partition)
     return (preset.steering_algorithm, preset.velocity_loop_type, preset.odometry_integration,
             preset.sample_time_s, system(preset.steering_system), system(preset.loop_system))
 
@@ -98,33 +98,17 @@ def scenario_table(scenario, ts):
     return table
 
 
-SPLIT_BY_VALUES_LANES = 200   # lanes of one preset object that earn a batch of their own
-
-
 def plan_batches(cases, max_lanes=MAX_LANES, workers=1):
-    """Lists of case indices, each one lockstep batch. Cases group by
-    structure; a group splits by preset object when every such part has
-    SPLIT_BY_VALUES_LANES lanes (shared values take a cheaper path), then
-    into at most max_lanes lanes, and into `workers` parts of equal size."""
+    """Lists of case indices, each one batch: cases grouped by structure and
+    plant step, each group split into parts of at most max_lanes lanes and into
+    at least `workers` parts of equal size."""
     groups = {}
     for i, case in enumerate(cases):
         groups.setdefault((structure_key(case.preset), case.plant.plant_step_s), []).append(i)
     batches = []
-    for indices in groups.values():
-        by_preset = {}
-        for i in indices:
-            by_preset.setdefault(id(cases[i].preset), []).append(i)
-        parts = (list(by_preset.values())
-                 if min(map(len, by_preset.values())) >= SPLIT_BY_VALUES_LANES else [indices])
-        for part in parts:
-            # Lanes of one plant side by side (the plant steps each run of them with one dgemm),
-            # plants in the order they first appear: the same on every run and machine.
-            first = {}
-            for i in part:
-                first.setdefault(cases[i].plant, len(first))
-            part = sorted(part, key=lambda i: (first[cases[i].plant], i))
-            size = min(max_lanes, -(-len(part) // workers))
-            batches.extend(part[lo:lo + size] for lo in range(0, len(part), size))
+    for part in groups.values():
+        size = min(max_lanes, -(-len(part) // workers))
+        batches.extend(part[lo:lo + size] for lo in range(0, len(part), size))
     return batches
 
 
@@ -142,7 +126,7 @@ def simulate_batch(cases, max_lanes=MAX_LANES, workers=1):
     if workers > 1 and len(jobs) > 1:
         # forkserver, not fork: the caller may hold threads (DDS, BLAS) whose locks a
         # plain fork copies held, and a forked child then hangs on them. The server
-        # imports this module and loads the compiled kernels once (warm_kernels), so
+        # imports this module and loads the compiled formulas once (warm_kernels), so
         # its children start with them. With a job per process, this one runs the first.
         import multiprocessing
         context = multiprocessing.get_context('forkserver')
@@ -189,8 +173,9 @@ def _steering_arrays(presets, tables, lanes):
     kind = {'fuzzy': batch_lanes.STEER_FUZZY, 'kanayama': batch_lanes.STEER_KANAYAMA,
             'pure_pursuit': batch_lanes.STEER_PURE_PURSUIT}[presets[0].steering_algorithm]
     fs = [np.zeros(lanes), np.zeros(lanes), np.zeros((lanes, 1)), np.zeros((lanes, 1)),
-          np.zeros((lanes, 1)), 1, np.zeros(lanes), np.zeros(lanes), np.zeros((lanes, 1)),
-          np.zeros((lanes, 1)), np.zeros((lanes, 1)), 1, np.zeros((lanes, 1)), False,
+          np.zeros((lanes, 1)), 1, False, np.zeros(lanes), np.zeros(lanes),
+          np.zeros((lanes, 1)), np.zeros((lanes, 1)), np.zeros((lanes, 1)), 1, False,
+          np.zeros((lanes, 1)), False,
           np.zeros(lanes), np.zeros(lanes, dtype=np.bool_), np.zeros((lanes, 2))]
     kanayama = np.zeros((lanes, 3))
     pp = np.zeros((lanes, 6))
@@ -201,8 +186,9 @@ def _steering_arrays(presets, tables, lanes):
         laws = [p.make_steering() for p in presets]
         lo, hi, a, b, c, clo, chi, ca, cb, cc, centres = _system_arrays([p.steering_system
                                                                           for p in presets])
-        fs = [lo, hi, a, b, c, a.shape[1], clo, chi, ca, cb, cc, ca.shape[1], centres,
-              presets[0].steering_system.product,
+        system = presets[0].steering_system
+        fs = [lo, hi, a, b, c, a.shape[1], system.rows.is_partition, clo, chi, ca, cb, cc,
+              ca.shape[1], system.columns.is_partition, centres, system.product,
               np.array([law.lookahead_m for law in laws], dtype=float),
               np.array([bool(law.feedforward) for law in laws]),
               np.array([law.nominal for law in laws], dtype=float)]
@@ -235,14 +221,16 @@ def _loop_arrays(presets, robots, lanes):
     if presets[0].velocity_loop_type == 'pi':
         pi = np.array([(c.kp, c.ki, c.kff, c.r, c.b) for c in controllers], dtype=float)
         vl = [np.zeros(lanes), np.zeros(lanes), np.zeros((lanes, 1)), np.zeros((lanes, 1)),
-              np.zeros((lanes, 1)), 1, np.zeros(lanes), np.zeros(lanes), np.zeros((lanes, 1)),
-              np.zeros((lanes, 1)), np.zeros((lanes, 1)), 1, np.zeros((lanes, 1)), False,
+              np.zeros((lanes, 1)), 1, False, np.zeros(lanes), np.zeros(lanes),
+              np.zeros((lanes, 1)), np.zeros((lanes, 1)), np.zeros((lanes, 1)), 1, False,
+              np.zeros((lanes, 1)), False,
               np.zeros((lanes, 5)), np.zeros((lanes, 5)), np.zeros((lanes, 6))]
         return batch_lanes.LOOP_PI, vl, supply, pi, np.zeros((lanes, 2))
     lo, hi, a, b, c, clo, chi, ca, cb, cc, centres = _system_arrays([p.loop_system
                                                                       for p in presets])
-    vl = [lo, hi, a, b, c, a.shape[1], clo, chi, ca, cb, cc, ca.shape[1], centres,
-          presets[0].loop_system.product,
+    system = presets[0].loop_system
+    vl = [lo, hi, a, b, c, a.shape[1], system.rows.is_partition, clo, chi, ca, cb, cc,
+          ca.shape[1], system.columns.is_partition, centres, system.product,
           np.array([ctl.linear.gains for ctl in controllers], dtype=float),
           np.array([ctl.angular.gains for ctl in controllers], dtype=float),
           np.zeros((lanes, 6))]
@@ -283,8 +271,8 @@ def run_lanes(cases, compiled=True):
     steer_kind, fs, kanayama, pp, pp_paths, pp_n, search = _steering_arrays(presets, tables, lanes)
     pp_last = np.zeros(lanes, dtype=np.int64)
     loop_kind, vl, supply, pi, pi_integral = _loop_arrays(presets, robots, lanes)
-    width = max(fs[2].shape[1], fs[8].shape[1], vl[2].shape[1], vl[8].shape[1])
-    mu_r, mu_c, out = np.zeros(width), np.zeros(width), np.zeros(2)
+    width = max(fs[2].shape[1], fs[9].shape[1], vl[2].shape[1], vl[9].shape[1])
+    mu_r, mu_c, out = np.zeros(2 * width), np.zeros(2 * width), np.zeros(2)
     logs = np.empty((batch_lanes.LOG_COLUMNS, lanes, n_max))
     sat_count = np.zeros(lanes, dtype=np.int64)
     run = compiled_formula(batch_lanes.run_steps) if compiled else batch_lanes.run_steps

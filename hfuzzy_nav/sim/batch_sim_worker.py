@@ -1,7 +1,7 @@
 """What simulate_batch's forkserver preloads: batch_sim, with its compiled
-kernels loaded by one tiny run, so that every worker it forks starts with
-them instead of loading them itself (about 0.35 s each, measured). A
-warm-up that fails only costs that time: the workers load them then."""
+formulas loaded by tiny runs, so that every worker it forks starts with them
+instead of loading them itself. A warm-up that fails only costs that time:
+the workers load them then."""
 from hfuzzy_nav.sim.batch_sim import warm_kernels
 
 try:

@@ -115,8 +115,7 @@ def run_closed_loop(scenario, preset, robot, plant_robot=None):
         u_l, u_r = velocity.step(v_d, w_d, v_m, w_m)
         append((t, st.x_m, st.y_m, st.theta_rad, st.v_mps, st.w_radps, rx, ry, rth, rv, rw,
                 v_d, w_d, odom.x_m, odom.y_m, odom.theta_rad, u_l, u_r))
-        for _ in range(substeps):
-            step(u_l, u_r)
+        step(u_l, u_r, substeps=substeps)
     wall = time.perf_counter() - wall0
     log = np.array(rows)
     c = LOG_COLUMNS.index

@@ -210,7 +210,10 @@ def fuzzy_figures(n_scalar=20000, n_batch=100_000, n_simpful=300):
         for r, c in pairs:
             ev(r, c)
     scalar_us = _best_of(scalar) / n_scalar * 1e6
-    batch_us = _best_of(lambda: system.evaluate_batch(rows, cols)) / n_batch * 1e6
+    from hfuzzy_nav.sim.compiled import compile_formulas
+    compile_formulas()
+    system.evaluate_many(rows[:10], cols[:10])     # compiled (or loaded) before the timing
+    batch_us = _best_of(lambda: system.evaluate_many(rows, cols)) / n_batch * 1e6
     out = {'fs_scalar_us': scalar_us, 'fs_batch_us': batch_us}
     try:
         sim = simpful_system(system)
@@ -371,7 +374,7 @@ def recorder_sweep(rates_hz=(1000.0, 2000.0, 5000.0, 10000.0), seconds=4.0):
 
 def bench_compute(graph=True, graph_duration_s=60.0, progress=print, batch_lanes=BATCH_LANES):
     figures = {}
-    progress('fuzzy steering: scalar, numpy batch, simpful ...')
+    progress('fuzzy steering: scalar, compiled batch, simpful ...')
     figures.update(fuzzy_figures())
     progress('plant step ...')
     figures.update(plant_figures())
@@ -401,7 +404,7 @@ def format_compute(f):
     def num(v, fmt):
         return 'n/a' if v is None else format(v, fmt)
     lines.append(f"  fuzzy steering, scalar         {num(f['fs_scalar_us'], '.2f')} us per evaluation")
-    lines.append(f"  fuzzy steering, numpy batch    {num(f['fs_batch_us'], '.3f')} us per evaluation (100,000)")
+    lines.append(f"  fuzzy steering, compiled batch {num(f['fs_batch_us'], '.3f')} us per evaluation (100,000)")
     lines.append(f"  simpful, same system           {num(f.get('simpful_us'), '.0f')} us per evaluation")
     lines.append(f"  speed-up over simpful          {num(f.get('speedup_vs_simpful'), '.0f')}x")
     lines.append(f"  plant step                     {num(f['plant_step_us'], '.2f')} us")

@@ -25,10 +25,10 @@ trials x scenarios x cases as the lanes of one simulate_batch call, and the
 results are told in trial order once the round is in. The same seed, trials,
 B and K give the same trials, the same simulate_batch calls and the same best
 value on one worker, two, or a remote cluster. (K trials per call, because the
-batch simulator's cost is nearly flat in its lanes: measured 1.4-1.6 s per call
-for 9 to 144 lanes of the tuning set.) The first trial is the untuned preset
-itself (its values enqueued, where they lie in the ranges), so the best is
-never worse than the untuned preset on the tuning set.
+batch simulator's cost grows far slower than its lanes: bench/compute.txt.)
+The first trial is the untuned preset itself (its values enqueued, where they
+lie in the ranges), so the best is never worse than the untuned preset on the
+tuning set.
 
 The workers must import this package (the same venv) and read the robot file
 at the same path; the preset travels as data."""
@@ -302,7 +302,7 @@ def run_study(client, preset_name, scenarios=DEFAULT_SCENARIOS, cases=DEFAULT_CA
         raise HfuzzyError('--cases: name at least one case')
     robot_file = str(Path(robot_file).resolve()) if robot_file else None
     say = progress or (lambda text: None)
-    base_path = preset_path(preset_name, '--preset').resolve()
+    base_path = preset_path(preset_name, '--controller').resolve()
     base_data = load_preset_dict(base_path)
     base = ControllerPreset(base_data, base_path)
     keys = tunable_keys(base)
@@ -488,7 +488,7 @@ def tuned_preset_text(record, path):
                           f"{record['trials']} trials, objective {best['value']:.5f} against "
                           f"{_num(record['untuned_value'])} untuned)"}
     doc.update(unflatten(best['params']))
-    head = [f"# Written by `hfuzzy-nav tune --preset {record['preset']}` "
+    head = [f"# Written by `hfuzzy-nav tune --controller {record['preset']}` "
             f"(hfuzzy_nav/studies/tuning.py): the base preset with the best trial's values.",
             f"# Objective: {OBJECTIVE},",
             f"# over scenarios {', '.join(record['scenarios'])} x cases "
@@ -560,7 +560,7 @@ def tune_command(preset, robot_file=None, scenarios=DEFAULT_SCENARIOS, cases=DEF
     check_count(batch, '--batch', MAX_BATCH)
     check_count(per_task, '--per-task', MAX_BATCH)
     check_seed(seed)
-    name = Path(preset_path(preset, '--preset')).stem
+    name = Path(preset_path(preset, '--controller')).stem
     out = Path(out or f'out/tune/{name}')
     t0 = time.perf_counter()
     with dask_client(workers, scheduler) as client:
@@ -582,7 +582,7 @@ def tune_command(preset, robot_file=None, scenarios=DEFAULT_SCENARIOS, cases=DEF
     png = convergence_plot(record['history'], out / 'convergence.png',
                            f"{name}: tune, seed {seed}, {trials} trials in rounds of {batch}")
     md = evaluation_markdown(ev['untuned'], ev['tuned'], name)
-    head = (f'# hfuzzy-nav tune --preset {name}\n\nObjective (minimised): {OBJECTIVE}.\n'
+    head = (f'# hfuzzy-nav tune --controller {name}\n\nObjective (minimised): {OBJECTIVE}.\n'
             f"Tuned on {', '.join(record['scenarios'])} x {', '.join(record['cases'])}: "
             f"{trials} trials (seed {seed}, rounds of {batch}); best {record['best']['value']:.5f} "
             f"(trial {record['best']['number']}) against {_num(record['untuned_value'])} untuned; "
