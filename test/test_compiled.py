@@ -53,8 +53,8 @@ def test_fuzzy_systems(twin):
         preset = load_preset(name)
         for system in (preset.steering_system, preset.loop_system):
             r, c = system.rows, system.columns
-            xs = list(RNG.uniform(r.lo - 1, r.hi + 1, 500)) + r.b
-            ys = list(RNG.uniform(c.lo - 1, c.hi + 1, 500)) + c.b
+            xs = list(RNG.uniform(r.lo - 1, r.hi + 1, 500)) + [b for _, b, _ in r.abc]
+            ys = list(RNG.uniform(c.lo - 1, c.hi + 1, 500)) + [b for _, b, _ in c.abc]
             args = [np.asarray(a, dtype=float) if isinstance(a, list) else a
                     for a in system.arguments]
             for x, y in zip(xs, ys[:len(xs)]):
@@ -82,15 +82,15 @@ def test_velocity_loops(twin):
     for name, supply in (('paper', robot.supply_voltage_V), ('enhanced', 3.0)):
         ctl = load_preset(name).make_velocity_controller(supply, robot.wheel_radius_m,
                                                          robot.half_track_m)
-        args = [np.asarray(a, dtype=float) if isinstance(a, list) else a
-                for a in ctl._arguments]
+        rows, columns, centres, _, product = ctl.linear.system.arguments
+        args = [np.asarray(a, dtype=float) for a in (rows, columns, centres)] + [product]
         state_py, state_nb = [0.0] * 6, np.zeros(6)
         lin, ang = np.array(ctl.linear.gains), np.array(ctl.angular.gains)
         for _ in range(400):
             cmd = tuple(RNG.uniform(-1.5, 1.5, 4))
             a = fuzzy_wheel_voltages(*cmd, 0.01, 0.01, supply, state_py, ctl.linear.gains,
-                                     ctl.angular.gains, *ctl._arguments, [0.0] * 16, [0.0] * 16,
-                                     [0.0, 0.0])
+                                     ctl.angular.gains, rows, columns, centres, product,
+                                     [0.0] * 16, [0.0] * 16, [0.0, 0.0])
             b = twin(fuzzy_wheel_voltages)(*cmd, 0.01, 0.01, supply, state_nb, lin, ang, *args,
                                            np.zeros(16), np.zeros(16), np.zeros(2))
             assert a == b and state_py == state_nb.tolist()

@@ -58,10 +58,9 @@ class TermSet:
         # adjacent terms are active anywhere (true of the paper's Figs 3-4 shapes).
         self.is_partition = all(a1 >= b0 and c0 <= b1 for (_, b0, c0), (a1, b1, _)
                                 in zip(self.abc, self.abc[1:]))
-        # The vertices as the formulas read them: one sequence per corner.
-        self.a = [a for a, _, _ in self.abc]
-        self.b = [b for _, b, _ in self.abc]
-        self.c = [c for _, _, c in self.abc]
+        # The set as the formulas read it (TERMS_HEADER).
+        self.packed = [lo, hi, float(len(self.abc)), 1.0 if self.is_partition else 0.0] + [
+            v[corner] for corner in range(3) for v in self.abc]
 
     def _check_coverage(self, source, key):
         """Every point of the universe must belong to some term with mu > 0;
@@ -79,8 +78,7 @@ class TermSet:
         n = len(self.abc)
         scratch = [0.0] * (2 * n)
         mu = [0.0] * n
-        for k in range(memberships(x, self.lo, self.hi, self.a, self.b, self.c, n,
-                                   self.is_partition, scratch)):
+        for k in range(memberships(x, self.packed, scratch)):
             mu[int(scratch[n + k])] = scratch[k]
         return mu
 
@@ -89,46 +87,54 @@ class TermSet:
         return [(i, m) for i, m in enumerate(self.membership(x)) if m > 0.0]
 
 
+# A term set as the formulas read it, one flat sequence (TermSet.packed):
+# [lo, hi, n, partition (1.0 or 0.0), a_0 .. a_n-1, b_0 .., c_0 ..].
+TERMS_HEADER = 4
+
+
 @formula
-def triangle(x, t, n, a, b, c):
-    """Eq 29: the membership at x of term t of n, the triangle (a[t], b[t], c[t]);
-    the first term is a left shoulder (1 below its vertex), the last a right
-    shoulder (1 above its vertex), as in the paper's Figs 3-4."""
-    bt = b[t]
+def triangle(x, t, terms):
+    """Eq 29: the membership at x of term t of a packed term set, the triangle
+    (a_t, b_t, c_t); the first term is a left shoulder (1 below its vertex),
+    the last a right shoulder (1 above its vertex), as in the paper's Figs 3-4."""
+    n = int(terms[2])
+    bt = terms[TERMS_HEADER + n + t]
     if x < bt:
         if t == 0:
             return 1.0
-        at = a[t]
+        at = terms[TERMS_HEADER + t]
         return (x - at) / (bt - at) if x > at else 0.0
     if x > bt:
         if t == n - 1:
             return 1.0
-        ct = c[t]
+        ct = terms[TERMS_HEADER + 2 * n + t]
         return (ct - x) / (ct - bt) if x < ct else 0.0
     return 1.0
 
 
 @formula
-def memberships(x, lo, hi, a, b, c, n, partition, mu):
-    """The active terms at x (clamped to [lo, hi]) of n terms: returns their
-    number k; mu[0:k] holds their memberships and mu[n:n + k] their indices,
-    ascending (mu: scratch of 2 n numbers). For a partition (no term reaching
-    past its neighbours' vertices) only the two terms around x can be active,
-    found by bisecting the vertices; otherwise every term is tried."""
+def memberships(x, terms, mu):
+    """The active terms at x (clamped to the universe) of a packed term set of n
+    terms: returns their number k; mu[0:k] holds their memberships and
+    mu[n:n + k] their indices, ascending (mu: scratch of 2 n numbers). For a
+    partition (no term reaching past its neighbours' vertices) only the two
+    terms around x can be active, found by bisecting the vertices; otherwise
+    every term is tried."""
+    lo, hi, n = terms[0], terms[1], int(terms[2])
     x = lo if x < lo else hi if x > hi else x
     first, last = 0, n - 1
-    if partition:
-        lo_t, hi_t = 0, n - 1          # b[lo_t] <= x < b[hi_t], or the ends
+    if terms[3] != 0.0:
+        lo_t, hi_t = 0, n - 1          # b[lo_t] <= x < b[hi_t], or an end
         while hi_t - lo_t > 1:
             mid = (lo_t + hi_t) // 2
-            if b[mid] <= x:
+            if terms[TERMS_HEADER + n + mid] <= x:
                 lo_t = mid
             else:
                 hi_t = mid
         first, last = lo_t, lo_t + 1
     k = 0
     for t in range(first, last + 1):
-        m = triangle(x, t, n, a, b, c)
+        m = triangle(x, t, terms)
         if m > 0.0:
             mu[k] = m
             mu[n + k] = t
@@ -137,7 +143,7 @@ def memberships(x, lo, hi, a, b, c, n, partition, mu):
 
 
 @formula
-def centre_average(mu_r, kr, nr, mu_c, kc, nc, c_part, centres, n_out, product, out):
+def centre_average(mu_r, kr, nr, mu_c, kc, nc, centres, n_out, product, out):
     """Eq 20: out[o] = sum_ij w_ij y_oij / sum_ij w_ij over the rules of the kr
     active row terms and kc active column terms (as memberships() leaves them),
     w_ij = min(mu_i, mu_j) (or the product); centres[o*nr*nc + i*nc + j] is
@@ -161,26 +167,26 @@ def centre_average(mu_r, kr, nr, mu_c, kc, nc, c_part, centres, n_out, product, 
 
 
 @formula
-def fuzzy_evaluate(x, y, r_lo, r_hi, ra, rb, rc, nr, r_part, c_lo, c_hi, ca, cb, cc, nc,
-                   c_part, centres, n_out, product, mu_r, mu_c, out):
-    """A two-input zero-order Sugeno system at (x, y): eq 29 on both inputs
-    (into the scratch mu_r, mu_c: 2 nr and 2 nc numbers), eq 20 into out."""
+def fuzzy_evaluate(x, y, rows, columns, centres, n_out, product, mu_r, mu_c, out):
+    """A two-input zero-order Sugeno system at (x, y): eq 29 on both inputs (the
+    packed term sets rows, columns; scratch mu_r, mu_c of 2 n numbers each),
+    eq 20 into out. A NaN input gives NaN outputs."""
     if x != x or y != y:
         for o in range(n_out):
             out[o] = math.nan
         return
-    kr = memberships(x, r_lo, r_hi, ra, rb, rc, nr, r_part, mu_r)
-    kc = memberships(y, c_lo, c_hi, ca, cb, cc, nc, c_part, mu_c)
-    centre_average(mu_r, kr, nr, mu_c, kc, nc, c_part, centres, n_out, product, out)
+    kr = memberships(x, rows, mu_r)
+    kc = memberships(y, columns, mu_c)
+    centre_average(mu_r, kr, int(rows[2]), mu_c, kc, int(columns[2]), centres, n_out, product,
+                   out)
 
 
 @formula
-def fuzzy_evaluate_points(xs, ys, n, r_lo, r_hi, ra, rb, rc, nr, r_part, c_lo, c_hi, ca, cb,
-                          cc, nc, c_part, centres, n_out, product, mu_r, mu_c, out1, outs):
+def fuzzy_evaluate_points(xs, ys, n, rows, columns, centres, n_out, product, mu_r, mu_c, out1,
+                          outs):
     """fuzzy_evaluate at each of the n input pairs (xs[k], ys[k]): outs[o, k]."""
     for k in range(n):
-        fuzzy_evaluate(xs[k], ys[k], r_lo, r_hi, ra, rb, rc, nr, r_part, c_lo, c_hi, ca, cb, cc,
-                       nc, c_part, centres, n_out, product, mu_r, mu_c, out1)
+        fuzzy_evaluate(xs[k], ys[k], rows, columns, centres, n_out, product, mu_r, mu_c, out1)
         for o in range(n_out):
             outs[o, k] = out1[o]
 
@@ -230,10 +236,8 @@ class FuzzySystem:
         self._mu_r = [0.0] * (2 * len(rows.abc))
         self._mu_c = [0.0] * (2 * len(columns.abc))
         self._out = [0.0] * self.n_out
-        r, c = rows, columns
-        self.arguments = (r.lo, r.hi, r.a, r.b, r.c, len(r.abc), r.is_partition, c.lo, c.hi,
-                          c.a, c.b, c.c, len(c.abc), c.is_partition, self.flat_centres,
-                          self.n_out, self.product)
+        self.arguments = (rows.packed, columns.packed, self.flat_centres, self.n_out,
+                          self.product)
 
     def evaluate(self, row_value, column_value):
         """Crisp outputs (a tuple, one per output) at one input pair."""
@@ -248,13 +252,11 @@ class FuzzySystem:
         if rv.shape != cv.shape:
             raise ValueError(f'input arrays differ in length: {rv.size} and {cv.size}')
         out = np.empty((self.n_out, rv.size))
-        r, c = self.rows, self.columns
-        arrays = [np.asarray(v, dtype=float) for v in (r.a, r.b, r.c, c.a, c.b, c.c,
-                                                         self.flat_centres)]
+        rows, columns, centres = (np.asarray(v, dtype=float) for v in self.arguments[:3])
         fastest(fuzzy_evaluate_points)(
-            rv, cv, rv.size, r.lo, r.hi, *arrays[:3], len(r.abc), r.is_partition, c.lo, c.hi,
-            *arrays[3:6], len(c.abc), c.is_partition, arrays[6], self.n_out, self.product, np.zeros(2 * len(r.abc)),
-            np.zeros(2 * len(c.abc)), np.zeros(self.n_out), out)
+            rv, cv, rv.size, rows, columns, centres, self.n_out, self.product,
+            np.zeros(2 * len(self.rows.abc)), np.zeros(2 * len(self.columns.abc)),
+            np.zeros(self.n_out), out)
         return tuple(out)
 
 

@@ -18,20 +18,18 @@ def posture_error(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad):
 @formula
 def fuzzy_steering_command(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad, ref_v_mps,
                            ref_w_radps, lookahead_m, feedforward, nominal_v_mps, nominal_w_radps,
-                           r_lo, r_hi, ra, rb, rc, nr, r_part, c_lo, c_hi, ca, cb, cc, nc,
-                           c_part, centres, n_out, product, mu_r, mu_c, out):
+                           rows, columns, centres, product, mu_r, mu_c, out):
     """Eqs 25-26: (v_d, w_d) = FS(phi, d_e), d_e and phi the distance and
     bearing of the reference point (moved lookahead_m ahead along the reference
     heading) in the robot's frame; with feedforward, plus (v_r, w_r) minus the
-    FS's nominal output on the reference. The FS's numbers follow as
-    fuzzy_evaluate takes them."""
+    FS's nominal output on the reference. The FS (two outputs) as
+    fuzzy_evaluate takes it."""
     if lookahead_m != 0.0:
         ref_x_m += lookahead_m * math.cos(ref_theta_rad)
         ref_y_m += lookahead_m * math.sin(ref_theta_rad)
     e_x, e_y, _ = posture_error(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad)
-    fuzzy_evaluate(math.atan2(e_y, e_x), math.hypot(e_x, e_y), r_lo, r_hi, ra, rb, rc, nr,
-                   r_part, c_lo, c_hi, ca, cb, cc, nc, c_part, centres, n_out, product, mu_r,
-                   mu_c, out)
+    fuzzy_evaluate(math.atan2(e_y, e_x), math.hypot(e_x, e_y), rows, columns, centres, 2, product,
+                   mu_r, mu_c, out)
     v_d, w_d = out[0], out[1]
     if feedforward:
         v_d += ref_v_mps - nominal_v_mps
@@ -56,6 +54,7 @@ class FuzzySteering:
         self.feedforward = feedforward
         self.nominal = system.evaluate(0.0, lookahead_m) if feedforward else (0.0, 0.0)
         self._out = [0.0] * system.n_out
+        self._rows, self._columns, self._centres, _, self._product = system.arguments
         self._mu_r = [0.0] * (2 * len(system.rows.abc))
         self._mu_c = [0.0] * (2 * len(system.columns.abc))
 
@@ -68,4 +67,5 @@ class FuzzySteering:
         return fuzzy_steering_command(
             x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad, ref_v_mps, ref_w_radps,
             self.lookahead_m, self.feedforward, self.nominal[0], self.nominal[1],
-            *self.system.arguments, self._mu_r, self._mu_c, self._out)
+            self._rows, self._columns, self._centres, self._product, self._mu_r, self._mu_c,
+            self._out)

@@ -8,27 +8,25 @@ from hfuzzy_nav.core.fuzzy import fuzzy_evaluate
 
 @formula
 def velocity_loop_step(desired, measured, prev_error, has_prev, integral_V, dt_s, sample_time_s,
-                       inv_error_scale, inv_change_scale, feedforward_gain, output_scale_V,
-                       integral_gain, integral_limit_V, r_lo, r_hi, ra, rb, rc, nr, r_part,
-                       c_lo, c_hi, ca, cb, cc, nc, c_part, centres, n_out, product, mu_r, mu_c,
+                       gains, integral_limit_V, rows, columns, centres, product, mu_r, mu_c,
                        out):
     """Eqs 27-28: u = K i_d + C f(r, theta) [+ integral], with e and De scaled by
     1/E and 1/D, r = hypot(e/E, De/D), theta = atan2(De/D, e/E); De rescaled to a
-    change per sample_time_s when the interval dt_s differs. The loop's fuzzy
-    system follows as fuzzy_evaluate takes it. Returns (u_V, error, integral_V)."""
+    change per sample_time_s when the interval dt_s differs. gains = [1/E, 1/D,
+    K, C, K_i]; the loop's fuzzy system (one output) as fuzzy_evaluate takes it.
+    Returns (u_V, error, integral_V)."""
     e = desired - measured
     de = e - prev_error if has_prev else 0.0
     if dt_s != sample_time_s and dt_s > 0.0:
         de *= sample_time_s / dt_s
-    en, den = e * inv_error_scale, de * inv_change_scale
-    fuzzy_evaluate(math.atan2(den, en), math.hypot(en, den), r_lo, r_hi, ra, rb, rc, nr,
-                   r_part, c_lo, c_hi, ca, cb, cc, nc, c_part, centres, n_out, product, mu_r,
-                   mu_c, out)
-    if integral_gain != 0.0:
-        i = integral_V + integral_gain * e * dt_s
+    en, den = e * gains[0], de * gains[1]
+    fuzzy_evaluate(math.atan2(den, en), math.hypot(en, den), rows, columns, centres, 1, product,
+                   mu_r, mu_c, out)
+    if gains[4] != 0.0:
+        i = integral_V + gains[4] * e * dt_s
         integral_V = -integral_limit_V if i < -integral_limit_V else (
             integral_limit_V if i > integral_limit_V else i)
-    return feedforward_gain * desired + output_scale_V * out[0] + integral_V, e, integral_V
+    return gains[2] * desired + gains[3] * out[0] + integral_V, e, integral_V
 
 
 @formula
@@ -57,22 +55,19 @@ def mix_and_saturate(u_v, u_w, supply_V):
 
 @formula
 def fuzzy_wheel_voltages(v_d, w_d, v, w, dt_s, sample_time_s, supply_V, state, linear, angular,
-                         r_lo, r_hi, ra, rb, rc, nr, r_part, c_lo, c_hi, ca, cb, cc, nc,
-                         c_part, centres, n_out, product, mu_r, mu_c, out):
+                         rows, columns, centres, product, mu_r, mu_c, out):
     """PFLC + PFAC + mixing: (v_d, w_d, v, w) to wheel voltages at the supply.
     state = [previous e_v, has one (1.0), integral_v, previous e_w, has one,
     integral_w], updated in place; linear, angular = [1/E, 1/D, K, C, K_i]; the
     loops' fuzzy system follows as fuzzy_evaluate takes it. The integrals are
     unwound by what saturation clipped; a mix that is not finite resets both
     loops and gives 0 V. Returns (left_V, right_V, saturated, reset)."""
-    u_v, e_v, i_v = velocity_loop_step(
-        v_d, v, state[0], state[1] != 0.0, state[2], dt_s, sample_time_s, linear[0], linear[1],
-        linear[2], linear[3], linear[4], supply_V, r_lo, r_hi, ra, rb, rc, nr, r_part, c_lo, c_hi,
-        ca, cb, cc, nc, c_part, centres, n_out, product, mu_r, mu_c, out)
-    u_w, e_w, i_w = velocity_loop_step(
-        w_d, w, state[3], state[4] != 0.0, state[5], dt_s, sample_time_s, angular[0], angular[1],
-        angular[2], angular[3], angular[4], supply_V, r_lo, r_hi, ra, rb, rc, nr, r_part, c_lo, c_hi,
-        ca, cb, cc, nc, c_part, centres, n_out, product, mu_r, mu_c, out)
+    u_v, e_v, i_v = velocity_loop_step(v_d, v, state[0], state[1] != 0.0, state[2], dt_s,
+                                       sample_time_s, linear, supply_V, rows, columns, centres,
+                                       product, mu_r, mu_c, out)
+    u_w, e_w, i_w = velocity_loop_step(w_d, w, state[3], state[4] != 0.0, state[5], dt_s,
+                                       sample_time_s, angular, supply_V, rows, columns, centres,
+                                       product, mu_r, mu_c, out)
     left, right, ex_l, ex_r = mix_and_saturate(u_v, u_w, supply_V)
     if not (math.isfinite(ex_l) and math.isfinite(ex_r)):
         for k in range(6):
@@ -115,7 +110,7 @@ class VelocityController:
         self.supply_V = supply_V
         self.ts = linear.ts
         system = linear.system
-        self._arguments = system.arguments
+        self._rows, self._columns, self._centres, _, self._product = system.arguments
         self._mu_r = [0.0] * (2 * len(system.rows.abc))
         self._mu_c = [0.0] * (2 * len(system.columns.abc))
         self._out = [0.0] * system.n_out
@@ -135,7 +130,7 @@ class VelocityController:
     def step(self, v_d, w_d, v, w, dt_s=None):
         left, right, self.saturated, reset = fuzzy_wheel_voltages(
             v_d, w_d, v, w, self.ts if dt_s is None else dt_s, self.ts, self.supply_V, self.state,
-            self.linear.gains, self.angular.gains, *self._arguments, self._mu_r, self._mu_c,
-            self._out)
+            self.linear.gains, self.angular.gains, self._rows, self._columns, self._centres,
+            self._product, self._mu_r, self._mu_c, self._out)
         self.resets += reset
         return left, right

@@ -29,11 +29,11 @@ def run_steps(k0, k1, lanes, ts, substeps, exact_arc,
               plant_c, plant_s, enc_tick, enc_std, normals, normal_at,
               odom_r, odom_b, odom,
               ref, ref_row, ref_rows, position,
-              steer_kind, fs_lo, fs_hi, fs_a, fs_b, fs_c, fs_nr, fs_rpart, fs_clo, fs_chi, fs_ca,
-              fs_cb, fs_cc, fs_nc, fs_cpart, fs_centres, fs_product, fs_lookahead, fs_feedforward, fs_nominal,
+              steer_kind, fs_rows, fs_columns, fs_centres, fs_product, fs_lookahead,
+              fs_feedforward, fs_nominal,
               kanayama, pp, pp_x, pp_y, pp_s, pp_n, pp_last, pp_search,
-              loop_kind, vl_lo, vl_hi, vl_a, vl_b, vl_c, vl_nr, vl_rpart, vl_clo, vl_chi, vl_ca,
-              vl_cb, vl_cc, vl_nc, vl_cpart, vl_centres, vl_product, vl_linear, vl_angular, vl_state, supply,
+              loop_kind, vl_rows, vl_columns, vl_centres, vl_product, vl_linear, vl_angular,
+              vl_state, supply,
               pi, pi_integral, mu_r, mu_c, out, log, log_at, saturated, n_of_lane):
     """Control steps k0 .. k1 - 1 of every lane, in place on the state arrays.
     ref[ref_row[k] + step] is lane k's reference (x, y, theta, v, w) at a step
@@ -63,10 +63,8 @@ def run_steps(k0, k1, lanes, ts, substeps, exact_arc,
                 if steer_kind == STEER_FUZZY:
                     v_d, w_d = fuzzy_steering_command(
                         ox, oy, oth, rx, ry, rth, rv, rw, fs_lookahead[k], fs_feedforward[k],
-                        fs_nominal[k, 0], fs_nominal[k, 1], fs_lo[k], fs_hi[k], fs_a[k],
-                        fs_b[k], fs_c[k], fs_nr, fs_rpart, fs_clo[k], fs_chi[k], fs_ca[k],
-                        fs_cb[k], fs_cc[k], fs_nc, fs_cpart, fs_centres[k], 2, fs_product, mu_r,
-                        mu_c, out)
+                        fs_nominal[k, 0], fs_nominal[k, 1], fs_rows[k], fs_columns[k],
+                        fs_centres[k], fs_product, mu_r, mu_c, out)
                 elif steer_kind == STEER_KANAYAMA:
                     v_d, w_d = kanayama_command(ox, oy, oth, rx, ry, rth, rv, rw,
                                                 kanayama[k, 0], kanayama[k, 1], kanayama[k, 2])
@@ -79,9 +77,8 @@ def run_steps(k0, k1, lanes, ts, substeps, exact_arc,
             if loop_kind == LOOP_FUZZY:
                 u_l, u_r, _, _ = fuzzy_wheel_voltages(
                     v_d, w_d, ov, ow, ts, ts, supply[k], vl_state[k], vl_linear[k],
-                    vl_angular[k], vl_lo[k], vl_hi[k], vl_a[k], vl_b[k], vl_c[k], vl_nr,
-                    vl_rpart, vl_clo[k], vl_chi[k], vl_ca[k], vl_cb[k], vl_cc[k], vl_nc, vl_cpart,
-                    vl_centres[k], 1, vl_product, mu_r, mu_c, out)
+                    vl_angular[k], vl_rows[k], vl_columns[k], vl_centres[k], vl_product, mu_r,
+                    mu_c, out)
             else:
                 u_l, u_r, _, _ = pi_wheel_voltages(
                     v_d, w_d, ov, ow, ts, pi[k, 0], pi[k, 1], pi[k, 2], pi[k, 3], pi[k, 4],

@@ -157,46 +157,40 @@ def _check_step(ts, plant_step_s):
 
 
 def _system_arrays(systems):
-    """Per-lane arrays of fuzzy systems of one shape, as fuzzy_evaluate reads them:
-    (lo, hi, a, b, c of the rows, lo, hi, a, b, c of the columns, centres)."""
-    out = []
-    for part in ('rows', 'columns'):
-        sets = [getattr(s, part) for s in systems]
-        out += [np.array([ts.lo for ts in sets]), np.array([ts.hi for ts in sets])]
-        out += [np.array([getattr(ts, corner) for ts in sets]) for corner in 'abc']
-    out.append(np.array([s.flat_centres for s in systems]))
-    return out
+    """Per-lane (rows, columns, centres) arrays of fuzzy systems of one shape, as
+    fuzzy_evaluate reads them."""
+    return [np.array([s.rows.packed for s in systems]),
+            np.array([s.columns.packed for s in systems]),
+            np.array([s.flat_centres for s in systems])]
+
+
+def _empty_fuzzy(lanes):
+    """Stand-ins for the fuzzy arrays of a kind a batch does not run."""
+    empty = np.zeros((lanes, 1))
+    return [empty, empty, empty, False]
 
 
 def _steering_arrays(presets, tables, lanes):
     """What run_steps reads of the steering laws (unused kinds as empty stand-ins)."""
     kind = {'fuzzy': batch_lanes.STEER_FUZZY, 'kanayama': batch_lanes.STEER_KANAYAMA,
             'pure_pursuit': batch_lanes.STEER_PURE_PURSUIT}[presets[0].steering_algorithm]
-    fs = [np.zeros(lanes), np.zeros(lanes), np.zeros((lanes, 1)), np.zeros((lanes, 1)),
-          np.zeros((lanes, 1)), 1, False, np.zeros(lanes), np.zeros(lanes),
-          np.zeros((lanes, 1)), np.zeros((lanes, 1)), np.zeros((lanes, 1)), 1, False,
-          np.zeros((lanes, 1)), False,
-          np.zeros(lanes), np.zeros(lanes, dtype=np.bool_), np.zeros((lanes, 2))]
+    fs = _empty_fuzzy(lanes) + [np.zeros(lanes), np.zeros(lanes, dtype=np.bool_),
+                                np.zeros((lanes, 2))]
     kanayama = np.zeros((lanes, 3))
     pp = np.zeros((lanes, 6))
     pp_paths = np.zeros((1, 1)), np.zeros((1, 1)), np.zeros((1, 1))
     pp_n = np.zeros((lanes, 2), dtype=np.int64)
     search = 1
+    laws = [p.make_steering() for p in presets]
     if kind == batch_lanes.STEER_FUZZY:
-        laws = [p.make_steering() for p in presets]
-        lo, hi, a, b, c, clo, chi, ca, cb, cc, centres = _system_arrays([p.steering_system
-                                                                          for p in presets])
-        system = presets[0].steering_system
-        fs = [lo, hi, a, b, c, a.shape[1], system.rows.is_partition, clo, chi, ca, cb, cc,
-              ca.shape[1], system.columns.is_partition, centres, system.product,
-              np.array([law.lookahead_m for law in laws], dtype=float),
-              np.array([bool(law.feedforward) for law in laws]),
-              np.array([law.nominal for law in laws], dtype=float)]
+        fs = _system_arrays([p.steering_system for p in presets]) + [
+            presets[0].steering_system.product,
+            np.array([law.lookahead_m for law in laws], dtype=float),
+            np.array([bool(law.feedforward) for law in laws]),
+            np.array([law.nominal for law in laws], dtype=float)]
     elif kind == batch_lanes.STEER_KANAYAMA:
-        laws = [p.make_steering() for p in presets]
         kanayama = np.array([(law.kx, law.ky, law.kth) for law in laws])
     else:
-        laws = [p.make_steering() for p in presets]
         pp = np.array([(law.lookahead_time_s, law.min_lookahead_m, law.max_lookahead_m,
                         law.min_radius_m, law.k_s, law.max_speed) for law in laws])
         search = laws[0].search_points
@@ -220,20 +214,14 @@ def _loop_arrays(presets, robots, lanes):
                                               r.half_track_m) for p, r in zip(presets, robots)]
     if presets[0].velocity_loop_type == 'pi':
         pi = np.array([(c.kp, c.ki, c.kff, c.r, c.b) for c in controllers], dtype=float)
-        vl = [np.zeros(lanes), np.zeros(lanes), np.zeros((lanes, 1)), np.zeros((lanes, 1)),
-              np.zeros((lanes, 1)), 1, False, np.zeros(lanes), np.zeros(lanes),
-              np.zeros((lanes, 1)), np.zeros((lanes, 1)), np.zeros((lanes, 1)), 1, False,
-              np.zeros((lanes, 1)), False,
-              np.zeros((lanes, 5)), np.zeros((lanes, 5)), np.zeros((lanes, 6))]
+        vl = _empty_fuzzy(lanes) + [np.zeros((lanes, 5)), np.zeros((lanes, 5)),
+                                    np.zeros((lanes, 6))]
         return batch_lanes.LOOP_PI, vl, supply, pi, np.zeros((lanes, 2))
-    lo, hi, a, b, c, clo, chi, ca, cb, cc, centres = _system_arrays([p.loop_system
-                                                                      for p in presets])
-    system = presets[0].loop_system
-    vl = [lo, hi, a, b, c, a.shape[1], system.rows.is_partition, clo, chi, ca, cb, cc,
-          ca.shape[1], system.columns.is_partition, centres, system.product,
-          np.array([ctl.linear.gains for ctl in controllers], dtype=float),
-          np.array([ctl.angular.gains for ctl in controllers], dtype=float),
-          np.zeros((lanes, 6))]
+    vl = _system_arrays([p.loop_system for p in presets]) + [
+        presets[0].loop_system.product,
+        np.array([ctl.linear.gains for ctl in controllers], dtype=float),
+        np.array([ctl.angular.gains for ctl in controllers], dtype=float),
+        np.zeros((lanes, 6))]
     return batch_lanes.LOOP_FUZZY, vl, supply, np.zeros((lanes, 5)), np.zeros((lanes, 2))
 
 
@@ -271,8 +259,10 @@ def run_lanes(cases, compiled=True):
     steer_kind, fs, kanayama, pp, pp_paths, pp_n, search = _steering_arrays(presets, tables, lanes)
     pp_last = np.zeros(lanes, dtype=np.int64)
     loop_kind, vl, supply, pi, pi_integral = _loop_arrays(presets, robots, lanes)
-    width = max(fs[2].shape[1], fs[9].shape[1], vl[2].shape[1], vl[9].shape[1])
-    mu_r, mu_c, out = np.zeros(2 * width), np.zeros(2 * width), np.zeros(2)
+    # Scratch for the memberships: 2 numbers per term of the largest term set.
+    width = 2 * max(len(s.abc) for p in presets for system in (p.steering_system, p.loop_system)
+                    for s in (system.rows, system.columns))
+    mu_r, mu_c, out = np.zeros(width), np.zeros(width), np.zeros(2)
     logs = np.empty((batch_lanes.LOG_COLUMNS, lanes, n_max))
     sat_count = np.zeros(lanes, dtype=np.int64)
     run = compiled_formula(batch_lanes.run_steps) if compiled else batch_lanes.run_steps

@@ -73,7 +73,8 @@ def compile_formulas():
         clone = types.FunctionType(fn.__code__, namespaces[fn.__module__], fn.__name__,
                                    fn.__defaults__, fn.__closure__)
         clone.__qualname__, clone.__module__ = fn.__qualname__, fn.__module__
-        twins[fn] = numba.njit(cache=cache, error_model='numpy', nogil=True, _nrt=False)(clone)
+        twins[fn] = numba.njit(cache=cache, error_model='numpy', nogil=True, _nrt=False,
+                               inline='always')(clone)
     for ns in namespaces.values():
         for key, value in ns.items():
             if isinstance(value, types.FunctionType) and value in twins:
