@@ -33,7 +33,7 @@ def test_the_parameter_tables_are_the_schemas():
     text = PARAMS_DOC.read_text()
     assert render(text) == text, (
         'docs/nodes_and_parameters.md differs from the schema: run '
-        '`hfuzzy-nav params --readme docs/nodes_and_parameters.md --write`')
+        '`hfuzzy-nav params --write`')
 
 
 def test_a_changed_schema_would_be_caught(monkeypatch):

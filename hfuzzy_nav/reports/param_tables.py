@@ -102,14 +102,17 @@ def render(readme_text):
     return readme_text
 
 
-def default_readme():
-    """The README beside the package (the source tree's), else ./README.md."""
-    beside = Path(__file__).resolve().parents[2] / 'README.md'
-    return beside if beside.is_file() else Path('README.md')
+DOC = Path('docs') / 'nodes_and_parameters.md'
 
 
-def params_command(readme=None, write=False):
-    path = Path(readme) if readme else default_readme()
+def default_doc():
+    """docs/nodes_and_parameters.md beside the package (the source tree's), else ./docs/."""
+    beside = Path(__file__).resolve().parents[2] / DOC
+    return beside if beside.is_file() else DOC
+
+
+def params_command(doc=None, write=False):
+    path = Path(doc) if doc else default_doc()
     try:
         text = path.read_text()
     except OSError as exc:
