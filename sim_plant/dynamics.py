@@ -109,15 +109,18 @@ def _one_blas_thread():
 
 def discretise(a, bm, step_s):
     """Phi, Gamma0, Gamma1 of z(h) = Phi z0 + Gamma0 q0 + Gamma1 (q1 - q0)
-    for an input q linear over the step (one expm of the augmented matrix)."""
-    n, m = bm.shape
-    big = np.zeros((n + 2 * m, n + 2 * m))
-    big[:n, :n] = a * step_s
-    big[:n, n:n + m] = bm * step_s
-    big[n:n + m, n + m:] = np.eye(m)
+    for an input q linear over the step (one expm of the augmented matrix).
+    a, bm and step_s may be stacks (L, n, n), (L, n, m), (L,): one expm call
+    for all, each matrix's result as if alone."""
+    a, bm, h = np.asarray(a), np.asarray(bm), np.asarray(step_s, dtype=float)
+    n, m = bm.shape[-2:]
+    big = np.zeros(a.shape[:-2] + (n + 2 * m, n + 2 * m))
+    big[..., :n, :n] = a * h[..., None, None]
+    big[..., :n, n:n + m] = bm * h[..., None, None]
+    big[..., n:n + m, n + m:] = np.eye(m)
     with _one_blas_thread():
         e = expm(big)
-    return e[:n, :n], e[:n, n:n + m], e[:n, n + m:]
+    return e[..., :n, :n], e[..., :n, n:n + m], e[..., :n, n + m:]
 
 
 @formula
@@ -221,23 +224,32 @@ def plant_coefficients(robot):
     """The numbers plant_step reads for `robot`, as a tuple: the used entries of
     Phi (column 4, the distance, feeds nothing back), Gamma0, Gamma1, then the
     nonlinear inputs' constants, the supply and the step."""
-    a, bm = continuous_model(robot)
-    phi, g0, g1 = discretise(a, bm, robot.plant_step_s)
-    r, b = robot.wheel_radius_m, robot.half_track_m
-    mcd = robot.carried_mass_kg * robot.com_offset_m
-    constants = (b, 1.0 / (r * (1.0 - robot.left_slip_ratio)),
-                 1.0 / (r * (1.0 - robot.right_slip_ratio)), robot.bbar_factor / r, mcd,
-                 robot.coulomb_friction_Nm, robot.coulomb_smoothing_radps,
-                 robot.total_mass_kg * GRAVITY_MPS2 * math.sin(robot.slope_rad),
-                 mcd * GRAVITY_MPS2 * math.sin(robot.slope_rad),
-                 robot.slope_downhill_direction_rad, robot.disturbance_force_N,
-                 robot.disturbance_torque_Nm, 2.0 * math.pi * robot.disturbance_frequency_hz,
-                 robot.supply_voltage_V, robot.plant_step_s)
-    out = tuple(float(phi[i, j]) for i in range(6) for j in (0, 1, 2, 3, 5)) \
-        + tuple(float(v) for v in g0.ravel()) + tuple(float(v) for v in g1.ravel()) \
-        + tuple(float(v) for v in constants)
-    assert len(out) == PLANT_COEFFICIENTS
-    return out
+    return tuple(float(v) for v in plant_coefficients_of(robot))
+
+
+def plant_coefficients_of(*robots):
+    """plant_coefficients of each robot, as rows of an (L, 93) array: one
+    stacked expm for all (each robot's numbers as if alone)."""
+    models = [continuous_model(robot) for robot in robots]
+    phi, g0, g1 = discretise(np.array([a for a, _ in models]), np.array([b for _, b in models]),
+                             np.array([robot.plant_step_s for robot in robots]))
+    out = np.empty((len(robots), PLANT_COEFFICIENTS))
+    out[:, :30] = phi[:, :, [0, 1, 2, 3, 5]].reshape(len(robots), 30)
+    out[:, 30:54] = g0.reshape(len(robots), 24)
+    out[:, 54:78] = g1.reshape(len(robots), 24)
+    for k, robot in enumerate(robots):
+        r = robot.wheel_radius_m
+        mcd = robot.carried_mass_kg * robot.com_offset_m
+        out[k, 78:] = (robot.half_track_m, 1.0 / (r * (1.0 - robot.left_slip_ratio)),
+                       1.0 / (r * (1.0 - robot.right_slip_ratio)), robot.bbar_factor / r, mcd,
+                       robot.coulomb_friction_Nm, robot.coulomb_smoothing_radps,
+                       robot.total_mass_kg * GRAVITY_MPS2 * math.sin(robot.slope_rad),
+                       mcd * GRAVITY_MPS2 * math.sin(robot.slope_rad),
+                       robot.slope_downhill_direction_rad, robot.disturbance_force_N,
+                       robot.disturbance_torque_Nm,
+                       2.0 * math.pi * robot.disturbance_frequency_hz,
+                       robot.supply_voltage_V, robot.plant_step_s)
+    return out if len(robots) != 1 else out[0]
 
 
 class DiffDrivePlant:

@@ -60,7 +60,7 @@ def test_fuzzy_systems(twin):
             for x, y in zip(xs, ys[:len(xs)]):
                 want = system.evaluate(x, y)
                 out = np.zeros(system.n_out)
-                twin(fuzzy_evaluate)(x, y, *args, np.zeros(2 * len(r.abc)), np.zeros(2 * len(c.abc)), out)
+                twin(fuzzy_evaluate)(x, y, *args, np.zeros(len(r.abc)), np.zeros(len(c.abc)), out)
                 assert tuple(out) == want, (x, y)
 
 

@@ -148,3 +148,44 @@ def test_overlapping_terms_that_are_not_a_partition_fire_every_rule_they_cover(i
     assert len(rows.active(0.1)) == 3
 
 
+
+
+@pytest.mark.parametrize('preset', ['paper', 'enhanced'])
+def test_a_partitions_window_is_eq_29_term_by_term(preset):
+    """memberships() writes a partition's two sides of eq 29 out; triangle() is
+    eq 29 for any term: at every vertex, foot, between them and beyond the
+    universe they must agree, and every term outside the window must be 0."""
+    from hfuzzy_nav.core.fuzzy import memberships, triangle
+    p = load_preset(preset)
+    for ts in (p.steering_system.rows, p.steering_system.columns, p.loop_system.rows,
+               p.loop_system.columns):
+        assert ts.is_partition
+        corners = sorted({v for abc in ts.abc for v in abc} | {ts.lo, ts.hi})
+        xs = corners + [0.5 * (a + b) for a, b in zip(corners, corners[1:])] + [
+            ts.lo - 1.0, ts.hi + 1.0] + list(np.linspace(ts.lo, ts.hi, 997))
+        mu = [0.0] * len(ts.abc)
+        for x in xs:
+            first, count = memberships(x, ts.packed, mu)
+            assert count == 2
+            clamped = min(max(x, ts.lo), ts.hi)
+            for t in range(len(ts.abc)):
+                want = triangle(clamped, t, ts.packed)
+                got = mu[t - first] if first <= t < first + 2 else 0.0
+                assert got == want, (ts.name, x, t)
+
+
+@pytest.mark.parametrize('inference', ['min', 'product'])
+def test_the_written_out_four_rules_equal_the_general_sum(inference):
+    """centre_average's 2 x 2 case against its general loop on the same window."""
+    from hfuzzy_nav.core.fuzzy import centre_average
+    rng = np.random.default_rng(3)
+    centres = rng.normal(size=2 * 5 * 4).tolist()
+    for _ in range(200):
+        mu_r, mu_c = rng.uniform(0, 1, 3).tolist(), rng.uniform(0, 1, 3).tolist()
+        i0, j0 = int(rng.integers(0, 4)), int(rng.integers(0, 2))
+        four, general = [0.0, 0.0], [0.0, 0.0]
+        centre_average(mu_r, i0, 2, mu_c, j0, 2, centres, 4, 20, 2, inference == 'product', four)
+        # the general loop, reached by a window of 2 x 3 whose third column weighs 0
+        centre_average(mu_r, i0, 2, mu_c[:2] + [0.0], j0, 3, centres, 4, 20, 2,
+                       inference == 'product', general)
+        assert four == pytest.approx(general, rel=1e-15, abs=0)

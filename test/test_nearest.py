@@ -17,7 +17,9 @@ def brute_force(gx, gy, gth, turn_sign, px, py):
     """Every segment for every point, the lowest index winning a tie (np.argmin)."""
     ax, ay, sx, sy = gx[:-1], gy[:-1], np.diff(gx), np.diff(gy)
     qx, qy = px[:, None], py[:, None]
-    u = np.clip(((qx - ax) * sx + (qy - ay) * sy) / (sx * sx + sy * sy), 0.0, 1.0)
+    len2 = sx * sx + sy * sy
+    inv_len2 = np.divide(1.0, len2, out=np.zeros_like(len2), where=len2 > 0.0)
+    u = np.clip(((qx - ax) * sx + (qy - ay) * sy) * inv_len2, 0.0, 1.0)
     dx, dy = qx - (ax + u * sx), qy - (ay + u * sy)
     d2 = dx * dx + dy * dy
     k = np.argmin(d2, axis=1)
@@ -92,7 +94,7 @@ def test_the_compiled_search_equals_the_plain_formula():
     outs = []
     for fn in (nearest_points, compiled(nearest_points)):
         out = tuple(np.empty(px.size) for _ in range(4))
-        fn(px, py, px.size, g.ax, g.ay, g.sx, g.sy, g.seg_len2, g.gth, g.turn_sign, g.nseg, g.x0,
+        fn(px, py, px.size, g.ax, g.ay, g.sx, g.sy, g.inv_len2, g.gth, g.turn_sign, g.nseg, g.x0,
            g.y0, g.h, g.nx, g.ny, g.cell_start, g.cell_segments, *out)
         outs.append(out)
     for a, b in zip(*outs):

@@ -15,8 +15,8 @@ class Loop:
         self.k = self.gains[2]
         system = vc.linear.system
         self.rows, self.columns, self.centres, _, self.product = system.arguments
-        self.mu_r = [0.0] * (2 * len(system.rows.abc))
-        self.mu_c = [0.0] * (2 * len(system.columns.abc))
+        self.mu_r = [0.0] * len(system.rows.abc)
+        self.mu_c = [0.0] * len(system.columns.abc)
         self.out = [0.0]
         self.reset()
 

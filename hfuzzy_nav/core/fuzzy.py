@@ -76,10 +76,11 @@ class TermSet:
     def membership(self, x):
         """[membership of each term] at x (eq 29)."""
         n = len(self.abc)
-        scratch = [0.0] * (2 * n)
+        window = [0.0] * n
         mu = [0.0] * n
-        for k in range(memberships(x, self.packed, scratch)):
-            mu[int(scratch[n + k])] = scratch[k]
+        first, count = memberships(x, self.packed, window)
+        for k in range(count):
+            mu[first + k] = window[k]
         return mu
 
     def active(self, x):
@@ -114,54 +115,77 @@ def triangle(x, t, terms):
 
 @formula
 def memberships(x, terms, mu):
-    """The active terms at x (clamped to the universe) of a packed term set of n
-    terms: returns their number k; mu[0:k] holds their memberships and
-    mu[n:n + k] their indices, ascending (mu: scratch of 2 n numbers). For a
-    partition (no term reaching past its neighbours' vertices) only the two
-    terms around x can be active, found by bisecting the vertices; otherwise
-    every term is tried."""
-    lo, hi, n = terms[0], terms[1], int(terms[2])
+    """Eq 29 over the window of terms that can be active at x (clamped to the
+    universe) of a packed term set: returns (first, count); mu[k] is the
+    membership of term first + k, for k < count. A partition (no term reaches
+    past its neighbours' vertices) has two: on [b_t, b_t+1] term t falls from 1
+    and term t + 1 rises to 1 (the shoulders hold 1 beyond the outer
+    vertices), eq 29's two sides written out, as `triangle` gives them
+    (test_fuzzy_engine checks the two agree). Any other set: every term, by
+    `triangle`."""
+    n = int(terms[2])
+    lo, hi = terms[0], terms[1]
     x = lo if x < lo else hi if x > hi else x
-    first, last = 0, n - 1
-    if terms[3] != 0.0:
-        lo_t, hi_t = 0, n - 1          # b[lo_t] <= x < b[hi_t], or an end
-        while hi_t - lo_t > 1:
-            mid = (lo_t + hi_t) // 2
-            if terms[TERMS_HEADER + n + mid] <= x:
-                lo_t = mid
-            else:
-                hi_t = mid
-        first, last = lo_t, lo_t + 1
-    k = 0
-    for t in range(first, last + 1):
-        m = triangle(x, t, terms)
-        if m > 0.0:
-            mu[k] = m
-            mu[n + k] = t
-            k += 1
-    return k
+    if terms[3] == 0.0:
+        for t in range(n):
+            mu[t] = triangle(x, t, terms)
+        return 0, n
+    vb = TERMS_HEADER + n         # where the vertices b start
+    t = 0
+    b1 = terms[vb + 1]
+    while t < n - 2 and b1 <= x:  # a scan: n is small, and a loop is cheap in both runs
+        t += 1
+        b1 = terms[vb + t + 1]
+    b0 = terms[vb + t]
+    if x <= b0:                   # at b_t, or left of the left shoulder's vertex
+        mu[0] = 1.0
+    else:
+        c0 = terms[vb + n + t]
+        mu[0] = (c0 - x) / (c0 - b0) if x < c0 else 0.0
+    if x >= b1:                   # at b_t+1, or right of the right shoulder's vertex
+        mu[1] = 1.0
+    else:
+        a1 = terms[TERMS_HEADER + t + 1]
+        mu[1] = (x - a1) / (b1 - a1) if x > a1 else 0.0
+    return t, 2
 
 
 @formula
-def centre_average(mu_r, kr, nr, mu_c, kc, nc, centres, n_out, product, out):
-    """Eq 20: out[o] = sum_ij w_ij y_oij / sum_ij w_ij over the rules of the kr
-    active row terms and kc active column terms (as memberships() leaves them),
-    w_ij = min(mu_i, mu_j) (or the product); centres[o*nr*nc + i*nc + j] is
-    output o's consequent centre of rule (i, j). Rules are summed rows then
-    columns ascending."""
+def centre_average(mu_r, i0, kr, mu_c, j0, kc, centres, nc, size, n_out, product, out):
+    """Eq 20: out[o] = sum_ij w_ij y_oij / sum_ij w_ij over the rules of row
+    terms i0 .. i0 + kr - 1 and column terms j0 .. j0 + kc - 1 (memberships
+    mu_r[0:kr], mu_c[0:kc], as memberships() leaves them), w_ij = min(mu_i,
+    mu_j) (or the product); centres[o * size + i * nc + j] is output o's
+    consequent centre of rule (i, j). Rules are summed rows then columns
+    ascending; a partition's four rules are written out, in that order."""
+    if kr == 2 and kc == 2:
+        r0, r1, c0, c1 = mu_r[0], mu_r[1], mu_c[0], mu_c[1]
+        if product:
+            w00, w01, w10, w11 = r0 * c0, r0 * c1, r1 * c0, r1 * c1
+        else:
+            w00 = r0 if r0 < c0 else c0
+            w01 = r0 if r0 < c1 else c1
+            w10 = r1 if r1 < c0 else c0
+            w11 = r1 if r1 < c1 else c1
+        den = w00 + w01 + w10 + w11
+        b = i0 * nc + j0
+        for o in range(n_out):
+            out[o] = (w00 * centres[b] + w01 * centres[b + 1] + w10 * centres[b + nc]
+                      + w11 * centres[b + nc + 1]) / den
+            b += size
+        return
     den = 0.0
     for o in range(n_out):
         out[o] = 0.0
     for p in range(kr):
         mi = mu_r[p]
-        row = int(mu_r[nr + p]) * nc
+        cell = (i0 + p) * nc + j0
         for q in range(kc):
             mj = mu_c[q]
             w = mi * mj if product else (mi if mi < mj else mj)
-            cell = row + int(mu_c[nc + q])
-            for o in range(n_out):
-                out[o] += w * centres[o * nr * nc + cell]
             den += w
+            for o in range(n_out):
+                out[o] += w * centres[o * size + cell + q]
     for o in range(n_out):
         out[o] /= den
 
@@ -169,15 +193,16 @@ def centre_average(mu_r, kr, nr, mu_c, kc, nc, centres, n_out, product, out):
 @formula
 def fuzzy_evaluate(x, y, rows, columns, centres, n_out, product, mu_r, mu_c, out):
     """A two-input zero-order Sugeno system at (x, y): eq 29 on both inputs (the
-    packed term sets rows, columns; scratch mu_r, mu_c of 2 n numbers each),
+    packed term sets rows, columns; scratch mu_r, mu_c of n numbers each),
     eq 20 into out. A NaN input gives NaN outputs."""
     if x != x or y != y:
         for o in range(n_out):
             out[o] = math.nan
         return
-    kr = memberships(x, rows, mu_r)
-    kc = memberships(y, columns, mu_c)
-    centre_average(mu_r, kr, int(rows[2]), mu_c, kc, int(columns[2]), centres, n_out, product,
+    i0, kr = memberships(x, rows, mu_r)
+    j0, kc = memberships(y, columns, mu_c)
+    nc = int(columns[2])
+    centre_average(mu_r, i0, kr, mu_c, j0, kc, centres, nc, int(rows[2]) * nc, n_out, product,
                    out)
 
 
@@ -233,17 +258,21 @@ class FuzzySystem:
         # What fuzzy_evaluate reads: centres flattened output-major, scratch for memberships.
         self.n_out = len(self.centres)
         self.flat_centres = [v for grid in self.centres for row in grid for v in row]
-        self._mu_r = [0.0] * (2 * len(rows.abc))
-        self._mu_c = [0.0] * (2 * len(columns.abc))
         self._out = [0.0] * self.n_out
         self.arguments = (rows.packed, columns.packed, self.flat_centres, self.n_out,
                           self.product)
+        self.evaluate = _evaluator(self.arguments, [0.0] * len(rows.abc),
+                                   [0.0] * len(columns.abc), self._out)
 
-    def evaluate(self, row_value, column_value):
-        """Crisp outputs (a tuple, one per output) at one input pair."""
-        out = self._out
-        fuzzy_evaluate(row_value, column_value, *self.arguments, self._mu_r, self._mu_c, out)
-        return tuple(out)
+    def __getstate__(self):          # the evaluate closure is rebuilt, not pickled
+        state = dict(self.__dict__)
+        del state['evaluate']
+        return state
+
+    def __setstate__(self, state):
+        self.__dict__.update(state)
+        self.evaluate = _evaluator(self.arguments, [0.0] * len(self.rows.abc),
+                                   [0.0] * len(self.columns.abc), self._out)
 
     def evaluate_many(self, row_values, column_values):
         """Crisp outputs at arrays of input pairs: a tuple of arrays, one per output."""
@@ -255,9 +284,22 @@ class FuzzySystem:
         rows, columns, centres = (np.asarray(v, dtype=float) for v in self.arguments[:3])
         fastest(fuzzy_evaluate_points)(
             rv, cv, rv.size, rows, columns, centres, self.n_out, self.product,
-            np.zeros(2 * len(self.rows.abc)), np.zeros(2 * len(self.columns.abc)),
+            np.zeros(len(self.rows.abc)), np.zeros(len(self.columns.abc)),
             np.zeros(self.n_out), out)
         return tuple(out)
+
+
+def _evaluator(arguments, mu_r, mu_c, out):
+    """FuzzySystem.evaluate(row_value, column_value): the crisp outputs (a
+    tuple, one per output) at one input pair. A closure over the system's
+    numbers, so that a call costs little more than the formula."""
+    rows, columns, centres, n_out, product = arguments
+
+    def evaluate(row_value, column_value):
+        fuzzy_evaluate(row_value, column_value, rows, columns, centres, n_out, product, mu_r,
+                       mu_c, out)
+        return tuple(out)
+    return evaluate
 
 
 def equally_spaced_centres(terms, low, high):

@@ -81,16 +81,14 @@ def tracking_metrics_lanes(t, x, y, theta, v, w, reference, settling_band_m=SETT
     """[tracking_metrics of each row] of the (L, n) robot samples x .. w, every run
     against `reference` at the times t (wall_time_s and real_time_factor None)."""
     t = np.ascontiguousarray(t, dtype=float)
-    x, y, theta, v, w = (np.ascontiguousarray(np.atleast_2d(np.asarray(a, dtype=float)))
-                         for a in (x, y, theta, v, w))
+    # Rows are read in place: the lanes of a batch's log need not be copied.
+    x, y, theta, v, w = (np.atleast_2d(np.asarray(a, dtype=float)) for a in (x, y, theta, v, w))
     if t.size == 0:
         raise ValueError('no robot samples to analyse')
     lanes, n = x.shape
     if t.shape != (n,) or any(a.shape != (lanes, n) for a in (y, theta, v, w)):
         raise ValueError(f'expected (L, {t.size}) arrays for {t.size} times')
     rx, ry, _, rv, rw = (np.ascontiguousarray(a) for a in reference.at_times(t))
-    dist, lateral, tangent, turn = (a.reshape(lanes, n)
-                                    for a in reference.nearest(x.ravel(), y.ravel()))
     turn_start = reference.first_turn_time_s()
     t0 = float(t[0] if turn_start is None else turn_start)
     duration = float(t[-1] - t[0])
@@ -98,8 +96,11 @@ def tracking_metrics_lanes(t, x, y, theta, v, w, reference, settling_band_m=SETT
     out = np.empty(9)
     results = []
     for i in range(lanes):
-        reduce(t, x[i], y[i], theta[i], v[i], w[i], rx, ry, rv, rw, dist[i], lateral[i],
-               tangent[i], turn[i], n, t0, float(settling_band_m), out)
+        xi, yi = np.ascontiguousarray(x[i]), np.ascontiguousarray(y[i])
+        dist, lateral, tangent, turn = reference.nearest(xi, yi)
+        reduce(t, xi, yi, np.ascontiguousarray(theta[i]), np.ascontiguousarray(v[i]),
+               np.ascontiguousarray(w[i]), rx, ry, rv, rw, dist, lateral, tangent, turn, n, t0,
+               float(settling_band_m), out)
         m = dict(zip(METRIC_KEYS, (float(a) for a in out)))
         m['settling_time_s'] = None if out[6] < 0.0 else float(out[6])  # None: never settled
         m.update(sim_duration_s=duration, wall_time_s=None, real_time_factor=None)

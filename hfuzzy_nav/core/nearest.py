@@ -5,8 +5,8 @@ turn) and what the plots read.
 The path's segments are binned into a square grid (each segment in every
 cell its bounding box touches). A point searches rings of cells around its
 own, nearest first, and stops once the nearest segment found is closer than
-any segment outside the rings can be (ring r leaves nothing nearer than r
-cell widths); a point outside the grid looks at every segment. Each segment
+any segment outside the rings can be (nearer than the border of the box the
+rings cover); a point outside the grid looks at every segment. Each segment
 is judged by the same formula, and the lowest index wins a tie, so the
 result equals a search over every segment, bit for bit.
 """
@@ -22,10 +22,11 @@ MAX_CELLS = 1 << 22        # the cells grow to keep the grid this small
 
 
 @formula
-def segment_distance2(qx, qy, ax, ay, sx, sy, seg_len2):
+def segment_distance2(qx, qy, ax, ay, sx, sy, inv_len2):
     """(squared distance, u) from (qx, qy) to the segment from (ax, ay) along
-    (sx, sy), u in [0, 1] the fraction along it of the nearest point."""
-    u = ((qx - ax) * sx + (qy - ay) * sy) / seg_len2 if seg_len2 > 0.0 else 0.0
+    (sx, sy), u in [0, 1] the fraction along it of the nearest point; inv_len2
+    is 1 / (sx^2 + sy^2), 0 for a segment of length 0."""
+    u = ((qx - ax) * sx + (qy - ay) * sy) * inv_len2
     u = 0.0 if u < 0.0 else 1.0 if u > 1.0 else u
     dx = qx - (ax + u * sx)
     dy = qy - (ay + u * sy)
@@ -33,7 +34,7 @@ def segment_distance2(qx, qy, ax, ay, sx, sy, seg_len2):
 
 
 @formula
-def nearest_segment(qx, qy, ax, ay, sx, sy, seg_len2, nseg, x0, y0, h, nx, ny, cell_start,
+def nearest_segment(qx, qy, ax, ay, sx, sy, inv_len2, nseg, x0, y0, h, nx, ny, cell_start,
                     cell_segments):
     """(index, squared distance, u) of the segment nearest to (qx, qy), the lowest
     index on a tie: a ring search of the grid (origin x0, y0, cells h wide, nx by
@@ -43,7 +44,7 @@ def nearest_segment(qx, qy, ax, ay, sx, sy, seg_len2, nseg, x0, y0, h, nx, ny, c
     fx, fy = (qx - x0) / h, (qy - y0) / h
     if not (0.0 <= fx < nx and 0.0 <= fy < ny):
         for k in range(nseg):
-            d2, u = segment_distance2(qx, qy, ax[k], ay[k], sx[k], sy[k], seg_len2[k])
+            d2, u = segment_distance2(qx, qy, ax[k], ay[k], sx[k], sy[k], inv_len2[k])
             if d2 < best_d2 or best < 0:
                 best, best_d2, best_u = k, d2, u
         return best, best_d2, best_u
@@ -63,19 +64,23 @@ def nearest_segment(qx, qy, ax, ay, sx, sy, seg_len2, nseg, x0, y0, h, nx, ny, c
                     for m in range(cell_start[c], cell_start[c + 1]):
                         k = cell_segments[m]
                         d2, u = segment_distance2(qx, qy, ax[k], ay[k], sx[k], sy[k],
-                                                  seg_len2[k])
+                                                  inv_len2[k])
                         if d2 < best_d2 or (d2 == best_d2 and k < best):
                             best, best_d2, best_u = k, d2, u
                 j += step if step > 0 else 1
-        # Nothing outside the rings is nearer than r cells (less a margin for rounding).
-        if r > 0 and best >= 0 and math.sqrt(best_d2) < r * h * (1.0 - 1e-9):
-            break
+        # Nothing outside the rings is nearer than the border of the box they cover
+        # (less a margin for rounding): the point's own cell alone often suffices.
+        if best >= 0:
+            bx, by = fx - ci, fy - cj
+            room = min(bx, 1.0 - bx, by, 1.0 - by) + r
+            if math.sqrt(best_d2) < room * h * (1.0 - 1e-9):
+                break
         r += 1
     return best, best_d2, best_u
 
 
 @formula
-def nearest_points(px, py, n, ax, ay, sx, sy, seg_len2, gth, turn_sign, nseg, x0, y0, h, nx,
+def nearest_points(px, py, n, ax, ay, sx, sy, inv_len2, gth, turn_sign, nseg, x0, y0, h, nx,
                    ny, cell_start, cell_segments, dist, lateral, tangent, turn):
     """For each of the n points: the distance to the path, the signed lateral
     offset (left +), the path's tangent there (interpolated along the segment)
@@ -87,7 +92,7 @@ def nearest_points(px, py, n, ax, ay, sx, sy, seg_len2, gth, turn_sign, nseg, x0
             dist[i] = lateral[i] = tangent[i] = math.nan
             turn[i] = turn_sign[0]
             continue
-        k, d2, u = nearest_segment(qx, qy, ax, ay, sx, sy, seg_len2, nseg, x0, y0, h, nx, ny,
+        k, d2, u = nearest_segment(qx, qy, ax, ay, sx, sy, inv_len2, nseg, x0, y0, h, nx, ny,
                                    cell_start, cell_segments)
         d = math.sqrt(d2)
         cross = sx[k] * (qy - ay[k]) - sy[k] * (qx - ax[k])
@@ -109,7 +114,8 @@ class PathGrid:
         self.turn_sign = np.ascontiguousarray(turn_sign, dtype=float)
         self.ax, self.ay = gx[:-1].copy(), gy[:-1].copy()
         self.sx, self.sy = np.diff(gx), np.diff(gy)
-        self.seg_len2 = self.sx * self.sx + self.sy * self.sy
+        len2 = self.sx * self.sx + self.sy * self.sy
+        self.inv_len2 = np.divide(1.0, len2, out=np.zeros_like(len2), where=len2 > 0.0)
         self.nseg = self.ax.size
         self.x0, self.y0 = gx.min() - GRID_MARGIN_M, gy.min() - GRID_MARGIN_M
         w, hgt = gx.max() + GRID_MARGIN_M - self.x0, gy.max() + GRID_MARGIN_M - self.y0
@@ -138,7 +144,7 @@ class PathGrid:
         py = np.ascontiguousarray(py, dtype=float).ravel()
         n = px.size
         out = tuple(np.empty(n) for _ in range(4))
-        fastest(nearest_points)(px, py, n, self.ax, self.ay, self.sx, self.sy, self.seg_len2,
+        fastest(nearest_points)(px, py, n, self.ax, self.ay, self.sx, self.sy, self.inv_len2,
                                 self.gth, self.turn_sign, self.nseg, self.x0, self.y0, self.h,
                                 self.nx, self.ny, self.cell_start, self.cell_segments, *out)
         return out

@@ -55,8 +55,8 @@ class FuzzySteering:
         self.nominal = system.evaluate(0.0, lookahead_m) if feedforward else (0.0, 0.0)
         self._out = [0.0] * system.n_out
         self._rows, self._columns, self._centres, _, self._product = system.arguments
-        self._mu_r = [0.0] * (2 * len(system.rows.abc))
-        self._mu_c = [0.0] * (2 * len(system.columns.abc))
+        self._mu_r = [0.0] * len(system.rows.abc)
+        self._mu_c = [0.0] * len(system.columns.abc)
 
     def set_reference(self, sampled):
         """Not needed: the FS sees only the reference point."""

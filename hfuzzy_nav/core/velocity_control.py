@@ -111,8 +111,8 @@ class VelocityController:
         self.ts = linear.ts
         system = linear.system
         self._rows, self._columns, self._centres, _, self._product = system.arguments
-        self._mu_r = [0.0] * (2 * len(system.rows.abc))
-        self._mu_c = [0.0] * (2 * len(system.columns.abc))
+        self._mu_r = [0.0] * len(system.rows.abc)
+        self._mu_c = [0.0] * len(system.columns.abc)
         self._out = [0.0] * system.n_out
         self.state = [0.0] * 6
         self.saturated = False

@@ -19,7 +19,7 @@ from hfuzzy_nav.core.reference import PathReference, SampledReference
 from hfuzzy_nav.sim import batch_lanes
 from hfuzzy_nav.sim.compiled import compiled as compiled_formula
 from hfuzzy_nav.sim.simulate import RunInputs
-from sim_plant.dynamics import plant_coefficients
+from sim_plant.dynamics import plant_coefficients_of
 from sim_plant.encoders import NormalStream, encoder_constants
 
 __all__ = ['BatchResult', 'RunInputs', 'simulate_batch', 'saturated_fraction']
@@ -246,7 +246,7 @@ def run_lanes(cases, compiled=True):
     ref_row = starts[g_of].astype(np.int64)
     position = np.array([t.position_mode for t in tables])
 
-    plant_c = np.array([_coefficients(p) for p in plants])
+    plant_c = _coefficients(plants)
     plant_s = np.zeros((lanes, 10))
     plant_s[:, 1:4] = [c.scenario.initial_pose for c in cases]
     enc = np.array([encoder_constants(p) for p in plants], dtype=float)
@@ -259,8 +259,8 @@ def run_lanes(cases, compiled=True):
     steer_kind, fs, kanayama, pp, pp_paths, pp_n, search = _steering_arrays(presets, tables, lanes)
     pp_last = np.zeros(lanes, dtype=np.int64)
     loop_kind, vl, supply, pi, pi_integral = _loop_arrays(presets, robots, lanes)
-    # Scratch for the memberships: 2 numbers per term of the largest term set.
-    width = 2 * max(len(s.abc) for p in presets for system in (p.steering_system, p.loop_system)
+    # Scratch for the memberships: a number per term of the largest term set.
+    width = max(len(s.abc) for p in presets for system in (p.steering_system, p.loop_system)
                     for s in (system.rows, system.columns))
     mu_r, mu_c, out = np.zeros(width), np.zeros(width), np.zeros(2)
     logs = np.empty((batch_lanes.LOG_COLUMNS, lanes, n_max))
@@ -282,23 +282,23 @@ def run_lanes(cases, compiled=True):
     for g, tid in enumerate(order):
         t = unique[tid]
         idx = np.nonzero(g_of == g)[0]
-        x, y, th, v, w = (logs[c, idx, :t.n] for c in range(batch_lanes.LOG_COLUMNS))
+        # A run of lanes is a view of the log; scattered lanes are gathered.
+        lanes_of = slice(idx[0], idx[-1] + 1) if idx[-1] - idx[0] + 1 == idx.size else idx
+        x, y, th, v, w = (logs[c, lanes_of, :t.n] for c in range(batch_lanes.LOG_COLUMNS))
         for lane, m in zip(idx, tracking_metrics_lanes(t.times, x, y, th, v, w, t.sampled)):
             metrics[lane] = m
     return metrics, sat_count / n_lane
 
 
-_COEFFICIENTS = {}
-
-
-def _coefficients(plant):
-    """plant_coefficients, once per robot description (lanes often share one)."""
-    key = id(plant)
-    if key not in _COEFFICIENTS:
-        if len(_COEFFICIENTS) > 4096:
-            _COEFFICIENTS.clear()
-        _COEFFICIENTS[key] = (plant, plant_coefficients(plant))
-    return _COEFFICIENTS[key][1]
+def _coefficients(plants):
+    """(L, 93) plant_coefficients of the lanes' plants: one stacked discretisation
+    of the distinct descriptions (lanes often share one)."""
+    unique = {}
+    for p in plants:
+        unique.setdefault(id(p), p)
+    rows = np.atleast_2d(plant_coefficients_of(*unique.values()))
+    where = {key: k for k, key in enumerate(unique)}
+    return rows[[where[id(p)] for p in plants]]
 
 
 def warm_kernels():

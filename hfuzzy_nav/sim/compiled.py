@@ -30,9 +30,11 @@ FORMULA_MODULES = (
 
 def cache_dir():
     """Where the compiled code is kept: $HFUZZY_NAV_CACHE or ~/.cache/hfuzzy_nav,
-    then numba-<hash of the formula modules' source and numba's version>."""
+    then numba-<hash of the formula modules' source, this module's (the compile
+    options) and numba's version>."""
     import numba
     digest = hashlib.sha256(numba.__version__.encode())
+    digest.update(Path(__file__).read_bytes())      # the compile options live here
     for name in FORMULA_MODULES:
         digest.update(Path(sys.modules[name].__file__).read_bytes())
     base = os.environ.get('HFUZZY_NAV_CACHE') or os.path.join(
