@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.linalg import expm
 
+from hfuzzy_nav.core.dead_reckoning import chord_factor
 from hfuzzy_nav.core.formula import formula
 
 GRAVITY_MPS2 = 9.80665
@@ -207,7 +208,7 @@ def plant_steps(c, substeps, t, x, y, th, v, w, il, ir, lw, rw, left_V, right_V,
         th1 += h52 * df + h53 * dt
         dth = th1 - th
         half = 0.5 * dth
-        chord = math.sin(half) / half if abs(half) > 1e-9 else 1.0
+        chord = chord_factor(half)
         heading = th + half
         x += ds * chord * math.cos(heading)
         y += ds * chord * math.sin(heading)

@@ -35,6 +35,17 @@ def test_every_formula_has_a_twin_and_lives_in_a_listed_module():
     assert modules == set(compiled_module.FORMULA_MODULES)
 
 
+def test_hypot_and_the_chord_factor_are_the_same_bits_in_both_runs(twin):
+    """math.hypot is not (numba calls the C library's, CPython has its own): the
+    formulas' hypot is, and so is chord_factor on both sides of its series."""
+    from hfuzzy_nav.core.dead_reckoning import chord_factor
+    xs, ys = RNG.normal(size=20000), RNG.normal(size=20000)
+    assert all(registry.hypot(x, y) == twin(registry.hypot)(x, y)
+               for x, y in zip(xs.tolist(), ys.tolist()))
+    hs = RNG.uniform(-0.05, 0.05, 20000).tolist() + [0.0, 0.01, -0.01]
+    assert all(chord_factor(h) == twin(chord_factor)(h) for h in hs)
+
+
 def test_wrap_angle_is_fmod_wrapping(twin):
     """The old definition, fmod(a + pi, 2 pi) (+ 2 pi if <= 0) - pi, bit for bit
     where its remainder is exact."""

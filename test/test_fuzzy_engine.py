@@ -165,7 +165,7 @@ def test_a_partitions_window_is_eq_29_term_by_term(preset):
             ts.lo - 1.0, ts.hi + 1.0] + list(np.linspace(ts.lo, ts.hi, 997))
         mu = [0.0] * len(ts.abc)
         for x in xs:
-            first, count = memberships(x, ts.packed, mu)
+            first, count, _ = memberships(x, ts.packed, mu)
             assert count == 2
             clamped = min(max(x, ts.lo), ts.hi)
             for t in range(len(ts.abc)):

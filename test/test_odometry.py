@@ -96,3 +96,14 @@ def test_a_forged_long_interval_cannot_excuse_a_jump():
     # 0.94 s later (inside max_gap_s) and 150 rad on: 160 rad/s over the forged interval
     assert gate.check(0.94, 150.0, 0.0)[0] == 'skip'
     assert gate.check(0.01, 0.04, 0.04)[0] == 'use'
+
+
+def test_the_chord_factor_is_sin_h_over_h_to_an_ulp_on_both_sides_of_its_series():
+    from hfuzzy_nav.core.dead_reckoning import chord_factor
+    assert chord_factor(0.0) == 1.0 and chord_factor(-0.0) == 1.0
+    for h in [k * 1e-4 for k in range(-300, 301) if k] + [5e-324, 1e-300, 0.3, -2.0, 3.1]:
+        want = math.sin(h) / h
+        assert abs(chord_factor(h) - want) <= 2.3e-16 * abs(want), h
+    # no step where the series hands over to the sine
+    below, above = chord_factor(math.nextafter(0.01, 0.0)), chord_factor(0.01)
+    assert abs(below - above) < 1e-15

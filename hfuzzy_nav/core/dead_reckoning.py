@@ -26,6 +26,17 @@ def wrap_angle(a):
 
 
 @formula
+def chord_factor(half_rad):
+    """sin(h) / h for h half the turn of an arc: the chord over the arc's length.
+    Below |h| = 0.01 its series to h^6 (the next term is under 3e-22), so that
+    the common small turn costs no sine and no division; 1 at h = 0."""
+    if abs(half_rad) < 0.01:
+        h2 = half_rad * half_rad
+        return 1.0 - h2 / 6.0 * (1.0 - h2 / 20.0 * (1.0 - h2 / 42.0))
+    return math.sin(half_rad) / half_rad
+
+
+@formula
 def body_velocity(left_radps, right_radps, wheel_radius_m, half_track_m):
     """Eqs 21-22: (v, w) from wheel speeds."""
     v = wheel_radius_m * (left_radps + right_radps) * 0.5
@@ -41,8 +52,7 @@ def integrate_pose(x_m, y_m, theta_rad, v_mps, w_radps, dt_s, exact_arc):
     dth = w_radps * dt_s
     if exact_arc:
         half = 0.5 * dth
-        chord = math.sin(half) / half if abs(half) > 1e-9 else 1.0
-        ds = v_mps * dt_s * chord
+        ds = v_mps * dt_s * chord_factor(half)
         x_m += ds * math.cos(theta_rad + half)
         y_m += ds * math.sin(theta_rad + half)
     else:

@@ -5,12 +5,15 @@ the in-process simulator); hfuzzy_nav/sim/compiled.py compiles the very same
 source with numba for the batch simulator. Nothing here imports numba.
 
 Rules a formula keeps, so that both runs give the same numbers:
-- it calls only other formulas, `math` functions and built-ins numba compiles;
+- it calls only other formulas, `math` functions and built-ins numba compiles,
+  and `hypot` below for math.hypot (the one the two runs compute differently);
 - sequences are indexed (`a[i]`), never sliced or appended: Python passes
   lists, the compiled batch passes numpy rows;
 - results are returned as a number or a tuple, or written into a sequence the
   caller owns (`out[0] = ...`).
 """
+import math
+
 FORMULAS = {}     # 'module.name' -> the plain function
 _COMPILED = {}    # plain function -> its compiled twin, once a tool has compiled them
 
@@ -19,6 +22,15 @@ def formula(fn):
     """Mark fn as a formula (returned unchanged)."""
     FORMULAS[f'{fn.__module__}.{fn.__qualname__}'] = fn
     return fn
+
+
+@formula
+def hypot(x, y):
+    """sqrt(x^2 + y^2), as formulas take it: math.hypot is CPython's own algorithm
+    and numba's is the C library's, and the two differ in the last bit for about
+    1 input in 200; a square root is exact in both. For the bounded errors the
+    formulas see (|x|, |y| < 1e150), without overflow."""
+    return math.sqrt(x * x + y * y)
 
 
 def fastest(fn):

@@ -78,7 +78,7 @@ class TermSet:
         n = len(self.abc)
         window = [0.0] * n
         mu = [0.0] * n
-        first, count = memberships(x, self.packed, window)
+        first, count, _ = memberships(x, self.packed, window)
         for k in range(count):
             mu[first + k] = window[k]
         return mu
@@ -116,8 +116,8 @@ def triangle(x, t, terms):
 @formula
 def memberships(x, terms, mu):
     """Eq 29 over the window of terms that can be active at x (clamped to the
-    universe) of a packed term set: returns (first, count); mu[k] is the
-    membership of term first + k, for k < count. A partition (no term reaches
+    universe) of a packed term set of n terms: returns (first, count, n); mu[k]
+    is the membership of term first + k, for k < count. A partition (no term reaches
     past its neighbours' vertices) has two: on [b_t, b_t+1] term t falls from 1
     and term t + 1 rises to 1 (the shoulders hold 1 beyond the outer
     vertices), eq 29's two sides written out, as `triangle` gives them
@@ -129,7 +129,7 @@ def memberships(x, terms, mu):
     if terms[3] == 0.0:
         for t in range(n):
             mu[t] = triangle(x, t, terms)
-        return 0, n
+        return 0, n, n
     vb = TERMS_HEADER + n         # where the vertices b start
     t = 0
     b1 = terms[vb + 1]
@@ -147,7 +147,7 @@ def memberships(x, terms, mu):
     else:
         a1 = terms[TERMS_HEADER + t + 1]
         mu[1] = (x - a1) / (b1 - a1) if x > a1 else 0.0
-    return t, 2
+    return t, 2, n
 
 
 @formula
@@ -199,11 +199,9 @@ def fuzzy_evaluate(x, y, rows, columns, centres, n_out, product, mu_r, mu_c, out
         for o in range(n_out):
             out[o] = math.nan
         return
-    i0, kr = memberships(x, rows, mu_r)
-    j0, kc = memberships(y, columns, mu_c)
-    nc = int(columns[2])
-    centre_average(mu_r, i0, kr, mu_c, j0, kc, centres, nc, int(rows[2]) * nc, n_out, product,
-                   out)
+    i0, kr, nr = memberships(x, rows, mu_r)
+    j0, kc, nc = memberships(y, columns, mu_c)
+    centre_average(mu_r, i0, kr, mu_c, j0, kc, centres, nc, nr * nc, n_out, product, out)
 
 
 @formula

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from hfuzzy_nav.core.formula import fastest, formula
+from hfuzzy_nav.core.formula import fastest, formula, hypot
 
 SETTLING_BAND_M = 0.05
 METRIC_KEYS = ('max_position_error_m', 'rms_position_error_m', 'max_cross_track_error_m',
@@ -40,7 +40,7 @@ def run_metrics(t, x, y, theta, v, w, rx, ry, rv, rw, dist, lateral, tangent, tu
     last = -1
     pe = 0.0
     for j in range(n):
-        pe = math.hypot(rx[j] - x[j], ry[j] - y[j])
+        pe = hypot(rx[j] - x[j], ry[j] - y[j])
         pos_max = nan_max(pos_max, pe)
         pos2 += pe * pe
         d = dist[j]

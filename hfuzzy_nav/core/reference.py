@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 
+from hfuzzy_nav.core.dead_reckoning import chord_factor
 from hfuzzy_nav.core.nearest import PathGrid
 
 
@@ -146,7 +147,7 @@ class VelocityProfileReference:
             v = 0.5 * (self.v(t) + self.v(t + step_s))
             w = 0.5 * (self.w(t) + self.w(t + step_s))
             half = 0.5 * w * step_s
-            chord = math.sin(half) / half if abs(half) > 1e-12 else 1.0
+            chord = chord_factor(half)
             x += v * step_s * chord * math.cos(th + half)
             y += v * step_s * chord * math.sin(th + half)
             th += w * step_s

@@ -3,7 +3,7 @@ where the reference is, seen from the robot, to desired (v_d, w_d)."""
 import math
 
 from hfuzzy_nav.core.dead_reckoning import wrap_angle
-from hfuzzy_nav.core.formula import formula
+from hfuzzy_nav.core.formula import formula, hypot
 from hfuzzy_nav.core.fuzzy import fuzzy_evaluate
 
 
@@ -28,7 +28,7 @@ def fuzzy_steering_command(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad,
         ref_x_m += lookahead_m * math.cos(ref_theta_rad)
         ref_y_m += lookahead_m * math.sin(ref_theta_rad)
     e_x, e_y, _ = posture_error(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad)
-    fuzzy_evaluate(math.atan2(e_y, e_x), math.hypot(e_x, e_y), rows, columns, centres, 2, product,
+    fuzzy_evaluate(math.atan2(e_y, e_x), hypot(e_x, e_y), rows, columns, centres, 2, product,
                    mu_r, mu_c, out)
     v_d, w_d = out[0], out[1]
     if feedforward:

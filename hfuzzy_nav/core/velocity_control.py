@@ -2,7 +2,7 @@
 a drive signal, and the mixing of the two signals into wheel voltages."""
 import math
 
-from hfuzzy_nav.core.formula import formula
+from hfuzzy_nav.core.formula import formula, hypot
 from hfuzzy_nav.core.fuzzy import fuzzy_evaluate
 
 
@@ -20,7 +20,7 @@ def velocity_loop_step(desired, measured, prev_error, has_prev, integral_V, dt_s
     if dt_s != sample_time_s and dt_s > 0.0:
         de *= sample_time_s / dt_s
     en, den = e * gains[0], de * gains[1]
-    fuzzy_evaluate(math.atan2(den, en), math.hypot(en, den), rows, columns, centres, 1, product,
+    fuzzy_evaluate(math.atan2(den, en), hypot(en, den), rows, columns, centres, 1, product,
                    mu_r, mu_c, out)
     if gains[4] != 0.0:
         i = integral_V + gains[4] * e * dt_s

@@ -47,24 +47,30 @@ def run_steps(k0, k1, lanes, ts, substeps, exact_arc,
         st, sx, sy, sth, sv, sw, sil, sir, slw, srw = plant_s[k]
         ox, oy, oth, ov, ow, has_last, last_l, last_r = odom[k]
         tick, std = enc_tick[k], enc_std[k]
+        # The lane's rows of the per-lane tables, taken once for the block.
+        odom_rk, odom_bk, look, ff, nom_v, nom_w = odom_r[k], odom_b[k], fs_lookahead[k], \
+            fs_feedforward[k], fs_nominal[k, 0], fs_nominal[k, 1]
+        fr, fc, fcen = fs_rows[k], fs_columns[k], fs_centres[k]
+        vr, vc, vcen, lin, ang, vst = vl_rows[k], vl_columns[k], vl_centres[k], vl_linear[k], \
+            vl_angular[k], vl_state[k]
+        sup, n_k, ref0, ref_n, pos = supply[k], n_of_lane[k], ref_row[k], ref_rows[k], position[k]
         for step in range(k0, k1):
             j = step - k0
             left = encoder_reading(slw, tick, std, normals[k, normal_at + 2 * j])
             right = encoder_reading(srw, tick, std, normals[k, normal_at + 2 * j + 1])
             if has_last != 0.0:
                 ox, oy, oth, ov, ow, _, _ = odometry_step(left, right, last_l, last_r, ts,
-                                                          odom_r[k], odom_b[k], exact_arc, ox,
-                                                          oy, oth)
+                                                          odom_rk, odom_bk, exact_arc, ox, oy,
+                                                          oth)
             has_last, last_l, last_r = 1.0, left, right
-            row = ref_row[k] + (step if step < ref_rows[k] else ref_rows[k] - 1)
+            row = ref0 + (step if step < ref_n else ref_n - 1)
             rx, ry, rth, rv, rw = ref[row, 0], ref[row, 1], ref[row, 2], ref[row, 3], ref[row, 4]
             v_d, w_d = rv, rw
-            if position[k]:
+            if pos:
                 if steer_kind == STEER_FUZZY:
                     v_d, w_d = fuzzy_steering_command(
-                        ox, oy, oth, rx, ry, rth, rv, rw, fs_lookahead[k], fs_feedforward[k],
-                        fs_nominal[k, 0], fs_nominal[k, 1], fs_rows[k], fs_columns[k],
-                        fs_centres[k], fs_product, mu_r, mu_c, out)
+                        ox, oy, oth, rx, ry, rth, rv, rw, look, ff, nom_v, nom_w, fr, fc, fcen,
+                        fs_product, mu_r, mu_c, out)
                 elif steer_kind == STEER_KANAYAMA:
                     v_d, w_d = kanayama_command(ox, oy, oth, rx, ry, rth, rv, rw,
                                                 kanayama[k, 0], kanayama[k, 1], kanayama[k, 2])
@@ -76,17 +82,16 @@ def run_steps(k0, k1, lanes, ts, substeps, exact_arc,
                         pp_search)
             if loop_kind == LOOP_FUZZY:
                 u_l, u_r, _, _ = fuzzy_wheel_voltages(
-                    v_d, w_d, ov, ow, ts, ts, supply[k], vl_state[k], vl_linear[k],
-                    vl_angular[k], vl_rows[k], vl_columns[k], vl_centres[k], vl_product, mu_r,
+                    v_d, w_d, ov, ow, ts, ts, sup, vst, lin, ang, vr, vc, vcen, vl_product, mu_r,
                     mu_c, out)
             else:
                 u_l, u_r, _, _ = pi_wheel_voltages(
                     v_d, w_d, ov, ow, ts, pi[k, 0], pi[k, 1], pi[k, 2], pi[k, 3], pi[k, 4],
-                    supply[k], pi_integral[k])
+                    sup, pi_integral[k])
             at = step - log_at
             log[0, k, at], log[1, k, at], log[2, k, at] = sx, sy, sth
             log[3, k, at], log[4, k, at] = sv, sw
-            if step < n_of_lane[k] and (abs(u_l) >= supply[k] or abs(u_r) >= supply[k]):
+            if step < n_k and (abs(u_l) >= sup or abs(u_r) >= sup):
                 saturated[k] += 1
             st, sx, sy, sth, sv, sw, sil, sir, slw, srw = plant_steps(
                 c, substeps, st, sx, sy, sth, sv, sw, sil, sir, slw, srw, u_l, u_r, u_l, u_r,

@@ -261,7 +261,7 @@ def run_lanes(cases, compiled=True):
     loop_kind, vl, supply, pi, pi_integral = _loop_arrays(presets, robots, lanes)
     # Scratch for the memberships: a number per term of the largest term set.
     width = max(len(s.abc) for p in presets for system in (p.steering_system, p.loop_system)
-                    for s in (system.rows, system.columns))
+                for s in (system.rows, system.columns))
     mu_r, mu_c, out = np.zeros(width), np.zeros(width), np.zeros(2)
     logs = np.empty((batch_lanes.LOG_COLUMNS, lanes, n_max))
     sat_count = np.zeros(lanes, dtype=np.int64)

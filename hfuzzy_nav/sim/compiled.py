@@ -21,10 +21,10 @@ from hfuzzy_nav.core import formula as registry
 
 # Every module that defines formulas; compile_formulas imports them all.
 FORMULA_MODULES = (
-    'hfuzzy_nav.core.fuzzy', 'hfuzzy_nav.core.dead_reckoning', 'hfuzzy_nav.core.steering',
-    'hfuzzy_nav.core.velocity_control', 'hfuzzy_nav.core.baselines', 'hfuzzy_nav.core.nearest',
-    'hfuzzy_nav.core.metrics', 'sim_plant.dynamics', 'sim_plant.encoders',
-    'hfuzzy_nav.sim.batch_lanes',
+    'hfuzzy_nav.core.formula', 'hfuzzy_nav.core.fuzzy', 'hfuzzy_nav.core.dead_reckoning',
+    'hfuzzy_nav.core.steering', 'hfuzzy_nav.core.velocity_control', 'hfuzzy_nav.core.baselines',
+    'hfuzzy_nav.core.nearest', 'hfuzzy_nav.core.metrics', 'sim_plant.dynamics',
+    'sim_plant.encoders', 'hfuzzy_nav.sim.batch_lanes',
 )
 
 
