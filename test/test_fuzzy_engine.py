@@ -174,18 +174,28 @@ def test_a_partitions_window_is_eq_29_term_by_term(preset):
                 assert got == want, (ts.name, x, t)
 
 
+@pytest.mark.parametrize('preset', ['paper', 'enhanced'])
 @pytest.mark.parametrize('inference', ['min', 'product'])
-def test_the_written_out_four_rules_equal_the_general_sum(inference):
-    """centre_average's 2 x 2 case against its general loop on the same window."""
-    from hfuzzy_nav.core.fuzzy import centre_average
+def test_the_written_out_partition_case_equals_the_general_one(preset, inference):
+    """fuzzy_evaluate on the preset's partitions (two-term windows, four rules
+    written out) against the same sets flagged as no partition (every term by
+    triangle(), every rule by the general sum, zero weights included): equal
+    (the zero weights add exact zeros)."""
+    from hfuzzy_nav.core.fuzzy import fuzzy_evaluate
     rng = np.random.default_rng(3)
-    centres = rng.normal(size=2 * 5 * 4).tolist()
-    for _ in range(200):
-        mu_r, mu_c = rng.uniform(0, 1, 3).tolist(), rng.uniform(0, 1, 3).tolist()
-        i0, j0 = int(rng.integers(0, 4)), int(rng.integers(0, 2))
-        four, general = [0.0, 0.0], [0.0, 0.0]
-        centre_average(mu_r, i0, 2, mu_c, j0, 2, centres, 4, 20, 2, inference == 'product', four)
-        # the general loop, reached by a window of 2 x 3 whose third column weighs 0
-        centre_average(mu_r, i0, 2, mu_c[:2] + [0.0], j0, 3, centres, 4, 20, 2,
-                       inference == 'product', general)
-        assert four == pytest.approx(general, rel=1e-15, abs=0)
+    p = load_preset(preset)
+    for system in (p.steering_system, p.loop_system):
+        rows, columns, centres, n_out, _ = system.arguments
+        general_rows, general_columns = list(rows), list(columns)
+        general_rows[3] = general_columns[3] = 0.0          # the partition flag off
+        n = max(len(system.rows.abc), len(system.columns.abc))
+        xs = rng.uniform(system.rows.lo - 0.5, system.rows.hi + 0.5, 3000).tolist() + [
+            b for _, b, _ in system.rows.abc]
+        ys = rng.uniform(system.columns.lo - 0.5, system.columns.hi + 0.5, len(xs)).tolist()
+        for x, y in zip(xs, ys):
+            fast, general = [0.0] * n_out, [0.0] * n_out
+            fuzzy_evaluate(x, y, rows, columns, centres, n_out, inference == 'product',
+                           [0.0] * n, [0.0] * n, fast)
+            fuzzy_evaluate(x, y, general_rows, general_columns, centres, n_out,
+                           inference == 'product', [0.0] * n, [0.0] * n, general)
+            assert fast == general, (x, y)

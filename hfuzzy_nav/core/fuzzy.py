@@ -151,13 +151,21 @@ def memberships(x, terms, mu):
 
 
 @formula
-def centre_average(mu_r, i0, kr, mu_c, j0, kc, centres, nc, size, n_out, product, out):
-    """Eq 20: out[o] = sum_ij w_ij y_oij / sum_ij w_ij over the rules of row
-    terms i0 .. i0 + kr - 1 and column terms j0 .. j0 + kc - 1 (memberships
-    mu_r[0:kr], mu_c[0:kc], as memberships() leaves them), w_ij = min(mu_i,
-    mu_j) (or the product); centres[o * size + i * nc + j] is output o's
-    consequent centre of rule (i, j). Rules are summed rows then columns
-    ascending; a partition's four rules are written out, in that order."""
+def fuzzy_evaluate(x, y, rows, columns, centres, n_out, product, mu_r, mu_c, out):
+    """A two-input zero-order Sugeno system at (x, y) into out: eq 29 on both
+    inputs (the packed term sets rows, columns; scratch mu_r, mu_c of n numbers
+    each), then eq 20, out[o] = sum_ij w_ij y_oij / sum_ij w_ij over the rules
+    of the active windows, w_ij = min(mu_i, mu_j) (or the product);
+    centres[o * nr * nc + i * nc + j] is output o's consequent centre of rule
+    (i, j). Rules are summed rows then columns ascending; two partitions' four
+    rules are written out, in that order. A NaN input gives NaN outputs."""
+    if x != x or y != y:
+        for o in range(n_out):
+            out[o] = math.nan
+        return
+    i0, kr, nr = memberships(x, rows, mu_r)
+    j0, kc, nc = memberships(y, columns, mu_c)
+    size = nr * nc
     if kr == 2 and kc == 2:
         r0, r1, c0, c1 = mu_r[0], mu_r[1], mu_c[0], mu_c[1]
         if product:
@@ -188,20 +196,6 @@ def centre_average(mu_r, i0, kr, mu_c, j0, kc, centres, nc, size, n_out, product
                 out[o] += w * centres[o * size + cell + q]
     for o in range(n_out):
         out[o] /= den
-
-
-@formula
-def fuzzy_evaluate(x, y, rows, columns, centres, n_out, product, mu_r, mu_c, out):
-    """A two-input zero-order Sugeno system at (x, y): eq 29 on both inputs (the
-    packed term sets rows, columns; scratch mu_r, mu_c of n numbers each),
-    eq 20 into out. A NaN input gives NaN outputs."""
-    if x != x or y != y:
-        for o in range(n_out):
-            out[o] = math.nan
-        return
-    i0, kr, nr = memberships(x, rows, mu_r)
-    j0, kc, nc = memberships(y, columns, mu_c)
-    centre_average(mu_r, i0, kr, mu_c, j0, kc, centres, nc, nr * nc, n_out, product, out)
 
 
 @formula
@@ -297,7 +291,12 @@ def _evaluator(arguments, mu_r, mu_c, out):
         fuzzy_evaluate(row_value, column_value, rows, columns, centres, n_out, product, mu_r,
                        mu_c, out)
         return tuple(out)
-    return evaluate
+
+    def evaluate_two(row_value, column_value):      # the FS's (v, w): no tuple() call
+        fuzzy_evaluate(row_value, column_value, rows, columns, centres, 2, product, mu_r,
+                       mu_c, out)
+        return out[0], out[1]
+    return evaluate_two if n_out == 2 else evaluate
 
 
 def equally_spaced_centres(terms, low, high):
