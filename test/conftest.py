@@ -79,40 +79,6 @@ def pytest_configure(config):
                                        'process or DDS')
     if config.getoption('fast'):
         _Tiers(config)
-    else:
-        config.pluginmanager.register(_Warm(), 'hfuzzy_warm')
-
-
-class _Warm:
-    """The full suite: the batch simulator's formulas compiled (or loaded from the
-    cache) by a background process at low priority while the process and DDS
-    modules run first, which mostly wait on nodes; a test of another module waits
-    for it. On an empty cache this takes the ~40 s compile off the critical path.
-    The process is stopped by its PID at the end."""
-
-    MODULES_THAT_COMPILE = {'test_batch_sim.py'}
-
-    def __init__(self):
-        self.proc = None
-
-    @pytest.hookimpl(trylast=True)
-    def pytest_collection_modifyitems(self, config, items):
-        if not any(_module(item.nodeid) in self.MODULES_THAT_COMPILE for item in items):
-            return
-        items.sort(key=lambda item: _module(item.nodeid) not in PROCESS_MODULES)  # stable
-        self.proc = subprocess.Popen(
-            [sys.executable, '-c', 'import os; os.nice(19); '
-             'from hfuzzy_nav.sim.batch_sim import warm_kernels; warm_kernels()'],
-            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-
-    def pytest_runtest_setup(self, item):
-        if self.proc is not None and _module(item.nodeid) not in PROCESS_MODULES:
-            self.proc.wait()
-
-    def pytest_unconfigure(self):
-        if self.proc is not None and self.proc.poll() is None:
-            os.kill(self.proc.pid, 9)
-            self.proc.wait()
 
 
 def _module(nodeid):
