@@ -24,6 +24,7 @@ from scipy.linalg import expm
 
 from hfuzzy_nav.core.dead_reckoning import chord_factor
 from hfuzzy_nav.core.formula import formula
+from hfuzzy_nav.core.velocity_control import saturate
 
 GRAVITY_MPS2 = 9.80665
 
@@ -177,8 +178,7 @@ def plant_steps(c, substeps, t, x, y, th, v, w, il, ir, lw, rw, left_V, right_V,
      b, rho_l, rho_r, beta, mcd, coulomb, eps, slope_f, slope_t, downhill,
      dist_f, dist_t, omega, supply, h) = c
     for _ in range(substeps):
-        ul = -supply if left_V < -supply else supply if left_V > supply else left_V
-        ur = -supply if right_V < -supply else supply if right_V > supply else right_V
+        ul, ur = saturate(left_V, supply), saturate(right_V, supply)
         f0, t0 = nonlinear_inputs(v, w, th, t, b, rho_l, rho_r, beta, mcd, coulomb, eps,
                                   slope_f, slope_t, downhill, dist_f, dist_t, omega)
         v1 = p00 * v + p01 * w + p02 * il + p03 * ir + p05 * th + g00 * ul + g01 * ur + g02 * f0 + g03 * t0
@@ -188,9 +188,8 @@ def plant_steps(c, substeps, t, x, y, th, v, w, il, ir, lw, rw, left_V, right_V,
         ds = p40 * v + p41 * w + p42 * il + p43 * ir + p45 * th + g40 * ul + g41 * ur + g42 * f0 + g43 * t0
         th1 = p50 * v + p51 * w + p52 * il + p53 * ir + p55 * th + g50 * ul + g51 * ur + g52 * f0 + g53 * t0
         if ramp:
-            le, re = left_end_V, right_end_V
-            dl = (-supply if le < -supply else supply if le > supply else le) - ul
-            dr = (-supply if re < -supply else supply if re > supply else re) - ur
+            dl = saturate(left_end_V, supply) - ul
+            dr = saturate(right_end_V, supply) - ur
             v1 += h00 * dl + h01 * dr
             w1 += h10 * dl + h11 * dr
             il1 += h20 * dl + h21 * dr
@@ -267,8 +266,7 @@ class DiffDrivePlant:
         self.supply_V = robot.supply_voltage_V
 
     def saturate(self, volts):
-        s = self.supply_V
-        return -s if volts < -s else s if volts > s else volts
+        return saturate(volts, self.supply_V)
 
     def nonlinear_inputs(self, v, w, theta, t):
         """(F_n, T_n): the Cbar terms, Coulomb friction, slope and disturbance."""

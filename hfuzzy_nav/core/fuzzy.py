@@ -291,12 +291,7 @@ def _evaluator(arguments, mu_r, mu_c, out):
         fuzzy_evaluate(row_value, column_value, rows, columns, centres, n_out, product, mu_r,
                        mu_c, out)
         return tuple(out)
-
-    def evaluate_two(row_value, column_value):      # the FS's (v, w): no tuple() call
-        fuzzy_evaluate(row_value, column_value, rows, columns, centres, 2, product, mu_r,
-                       mu_c, out)
-        return out[0], out[1]
-    return evaluate_two if n_out == 2 else evaluate
+    return evaluate
 
 
 def equally_spaced_centres(terms, low, high):
