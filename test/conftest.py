@@ -49,16 +49,6 @@ PROCESS_MODULES = {
     'test_velocity_controller_node.py',
 }
 
-# Modules that start no node and no DDS and are heavy on the CPU: with no
-# arguments, scripts/test runs them in a second pytest beside the rest, at a
-# lower priority, one per core (test_test_tiers.py checks the list).
-BESIDE_MODULES = (
-    'test_ablation.py', 'test_bag_fuzz.py', 'test_batch_sim.py', 'test_calibration.py',
-    'test_fuzzy_matches_oracle.py', 'test_identification.py', 'test_metrics_regression.py',
-    'test_monte_carlo.py', 'test_nearest.py', 'test_plant_accuracy.py',
-    'test_plant_matches_equations.py', 'test_reproduction.py', 'test_sensitivity.py',
-)
-
 # Tests (node ids, or a whole module) that start nothing but take long, with
 # the reason, measured by `--durations` (setup + call, 2 cores shared).
 SLOW = {

@@ -1,7 +1,6 @@
 """The two tiers (test/README.md) stay true: the lists in conftest.py name
 modules and tests that exist, every module listed as starting processes starts
-one in every test, the modules run beside the others start no node, and the
-fast tier's guard refuses every way to start one."""
+one in every test, and the fast tier's guard refuses every way to start one."""
 import ast
 import multiprocessing
 import os
@@ -10,7 +9,7 @@ import sys
 
 import pytest
 
-from conftest import BESIDE_MODULES, GUARD, PROCESS_MODULES, ROOT, SLOW
+from conftest import GUARD, PROCESS_MODULES, ROOT, SLOW
 
 TEST = ROOT / 'test'
 
@@ -36,17 +35,6 @@ def test_the_lists_name_modules_and_tests_that_exist():
             f'SLOW in test/conftest.py: {module} has no test {test}'
         assert reason.strip(), f'SLOW in test/conftest.py: {key} needs its measured reason'
     assert not {k.partition('::')[0] for k in SLOW} & PROCESS_MODULES
-
-
-def test_the_modules_run_beside_the_others_start_no_node_and_no_dds():
-    """scripts/test runs BESIDE_MODULES in a second pytest at a lower priority:
-    nothing in them may time a node or talk over DDS."""
-    for module in BESIDE_MODULES:
-        assert (TEST / module).is_file(), f'BESIDE_MODULES: no module {module}'
-        assert module not in PROCESS_MODULES, module
-        text = (TEST / module).read_text(encoding='utf-8')
-        for word in ('rclpy', 'NodeProc', 'procs', "'launch'"):
-            assert word not in text, f'BESIDE_MODULES: {module} uses {word}'
 
 
 def test_every_listed_module_starts_a_process_in_every_test():
