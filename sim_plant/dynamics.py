@@ -158,7 +158,7 @@ def nonlinear_inputs(v, w, theta, t, half_track_m, rho_l, rho_r, beta, mcd, coul
     return force, torque
 
 
-@formula
+@formula(inline=False)
 def plant_steps(c, substeps, t, x, y, th, v, w, il, ir, lw, rw, left_V, right_V, left_end_V,
                 right_end_V, ramp):
     """`substeps` plant steps of eqs 13-18, each: the linear part exactly, z1 = Phi z0 + G0 q0

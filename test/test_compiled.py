@@ -35,6 +35,15 @@ def test_every_formula_has_a_twin_and_lives_in_a_listed_module():
     assert modules == set(compiled_module.FORMULA_MODULES)
 
 
+def test_whole_steps_are_called_and_the_small_formulas_inlined():
+    twins = compiled_module.compile_formulas()
+    assert fuzzy_wheel_voltages in registry.CALLED and plant_steps in registry.CALLED
+    assert fuzzy_evaluate not in registry.CALLED
+    for fn, compiled_fn in twins.items():
+        want = 'never' if fn in registry.CALLED else 'always'
+        assert compiled_fn.targetoptions['inline'] == want, fn.__qualname__
+
+
 def test_hypot_and_the_chord_factor_are_the_same_bits_in_both_runs(twin):
     """math.hypot is not (numba calls the C library's, CPython has its own): the
     formulas' hypot is, and so is chord_factor on both sides of its series."""

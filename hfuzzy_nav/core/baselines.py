@@ -9,7 +9,7 @@ from hfuzzy_nav.core.steering import posture_error
 from hfuzzy_nav.core.velocity_control import saturate
 
 
-@formula
+@formula(inline=False)
 def kanayama_command(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad, ref_v_mps,
                      ref_w_radps, k_x_per_s, k_y_per_m2, k_theta_per_m):
     """Kanayama et al. (1990): v = v_r cos e_theta + K_x e_x,
@@ -34,7 +34,7 @@ def nearest_path_index(px, py, n, x_m, y_m, start, search_points):
     return best
 
 
-@formula
+@formula(inline=False)
 def pure_pursuit_command(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad, ref_v_mps,
                          lookahead_time_s, min_lookahead_m, max_lookahead_m, min_radius_m,
                          along_track_gain_per_s, max_speed_mps, px, py, s, n, last, search_points):
@@ -62,7 +62,7 @@ def pure_pursuit_command(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad, r
     return speed, speed * curvature, i
 
 
-@formula
+@formula(inline=False)
 def pi_wheel_voltages(v_d, w_d, v, w, dt_s, kp, ki, kff, wheel_radius_m, half_track_m, supply_V,
                       integral_V):
     """A PI loop per wheel over the wheel speeds (v_d, w_d) ask for, with a

@@ -61,7 +61,7 @@ def integrate_pose(x_m, y_m, theta_rad, v_mps, w_radps, dt_s, exact_arc):
     return x_m, y_m, wrap_angle(theta_rad + dth)
 
 
-@formula
+@formula(inline=False)
 def odometry_step(left_rad, right_rad, last_left_rad, last_right_rad, dt_s, wheel_radius_m,
                   half_track_m, exact_arc, x_m, y_m, theta_rad):
     """One encoder reading dt_s after the previous one: wheel speeds by

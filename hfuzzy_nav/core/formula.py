@@ -15,13 +15,23 @@ Rules a formula keeps, so that both runs give the same numbers:
 import math
 
 FORMULAS = {}     # 'module.name' -> the plain function
+CALLED = set()    # formulas the compiled code calls rather than inlines
 _COMPILED = {}    # plain function -> its compiled twin, once a tool has compiled them
 
 
-def formula(fn):
-    """Mark fn as a formula (returned unchanged)."""
-    FORMULAS[f'{fn.__module__}.{fn.__qualname__}'] = fn
-    return fn
+def formula(fn=None, *, inline=True):
+    """Mark fn as a formula (returned unchanged). `@formula(inline=False)` is
+    for a whole step that the batch loop calls once per step (a controller, the
+    plant): compiled as a function of its own and called, where the small
+    formulas are inlined into their callers. numba's inliner copies a callee's
+    IR once per block of it, so inlining the big steps as well doubles the
+    compile time (measured: 41 s against 19 s) for no measured gain per step."""
+    def mark(fn):
+        FORMULAS[f'{fn.__module__}.{fn.__qualname__}'] = fn
+        if not inline:
+            CALLED.add(fn)
+        return fn
+    return mark if fn is None else mark(fn)
 
 
 @formula

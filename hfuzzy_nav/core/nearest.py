@@ -33,7 +33,7 @@ def segment_distance2(qx, qy, ax, ay, sx, sy, inv_len2):
     return dx * dx + dy * dy, u
 
 
-@formula
+@formula(inline=False)
 def nearest_segment(qx, qy, ax, ay, sx, sy, inv_len2, nseg, x0, y0, h, nx, ny, cell_start,
                     cell_segments):
     """(index, squared distance, u) of the segment nearest to (qx, qy), the lowest

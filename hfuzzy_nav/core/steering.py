@@ -15,7 +15,7 @@ def posture_error(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad):
     return c * dx + s * dy, -s * dx + c * dy, wrap_angle(ref_theta_rad - theta_rad)
 
 
-@formula
+@formula(inline=False)
 def fuzzy_steering_command(x_m, y_m, theta_rad, ref_x_m, ref_y_m, ref_theta_rad, ref_v_mps,
                            ref_w_radps, lookahead_m, feedforward, nominal_v_mps, nominal_w_radps,
                            rows, columns, centres, product, mu_r, mu_c, out):

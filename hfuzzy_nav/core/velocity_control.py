@@ -53,7 +53,7 @@ def mix_and_saturate(u_v, u_w, supply_V):
     return left_c, right_c, left - left_c, right - right_c
 
 
-@formula
+@formula(inline=False)
 def fuzzy_wheel_voltages(v_d, w_d, v, w, dt_s, sample_time_s, supply_V, state, linear, angular,
                          rows, columns, centres, product, mu_r, mu_c, out):
     """PFLC + PFAC + mixing: (v_d, w_d, v, w) to wheel voltages at the supply.

@@ -3,7 +3,8 @@ compiled by numba from their own source for the batch simulator.
 
 Each formula is cloned with a copy of its module's globals in which every
 formula it calls is the compiled twin, then handed to numba.njit: the same
-code, in machine code. No fastmath (IEEE operations one for one, so a lane
+code, in machine code. Formulas are inlined into their callers, but for the
+whole steps marked `@formula(inline=False)` (core/formula.py). No fastmath (IEEE operations one for one, so a lane
 equals the plain run); error_model 'numpy' (a division by zero gives inf or
 NaN, not an exception). The machine code is cached on disk in a directory
 named by a hash of the formulas' source files and numba's version, so an
@@ -76,7 +77,7 @@ def compile_formulas():
                                    fn.__defaults__, fn.__closure__)
         clone.__qualname__, clone.__module__ = fn.__qualname__, fn.__module__
         twins[fn] = numba.njit(cache=cache, error_model='numpy', nogil=True, _nrt=False,
-                               inline='always')(clone)
+                               inline='never' if fn in registry.CALLED else 'always')(clone)
     for ns in namespaces.values():
         for key, value in ns.items():
             if isinstance(value, types.FunctionType) and value in twins:
