@@ -43,6 +43,7 @@ PROCESS_MODULES = {
     'test_odometry_node.py',
     'test_player.py',
     'test_recorded_run.py',
+    'test_shared_graph.py',
     'test_shutdown_race.py',
     'test_surface.py',
     'test_velocity_controller_drivers.py',

@@ -86,16 +86,62 @@ def test_the_encoder_gate_skips_glitches_and_future_stamps_and_recovers():
     for t in (0.01, 0.02):                                           # stamps going back
         assert gate.check(t, 0.2, 0.2)[0] == 'skip'
     assert gate.check(0.03, 0.2, 0.2)[0] == 'restart'                # the source restarted
-    assert gate.check(5.0, 0.3, 0.3)[0] == 'restart'                 # after a gap
+
+
+def test_a_gap_of_any_length_is_bridged_and_only_an_impossible_one_refused():
+    from hfuzzy_nav.core.dead_reckoning import EncoderGate
+    gate = EncoderGate(max_wheel_speed_radps=200.0, max_gap_s=1.0, restart_after=3)
+    gate.check(0.0, 0.0, 0.0, now_s=0.0)
+    # 10 s stalled, the wheels turned 100 rad meanwhile (10 rad/s): bridged
+    verdict, dt, reason = gate.check(10.0, 100.0, 90.0, now_s=10.001)
+    assert (verdict, dt) == ('bridge', pytest.approx(10.0)) and '10 s' in reason
+    # 3 s more and 3000 rad: 1000 rad/s over the gap, impossible
+    assert gate.check(13.1, 3100.0, 90.0, now_s=13.1)[0] == 'skip'
+
+
+def test_readings_that_arrive_late_and_then_the_live_ones_are_judged_by_the_clock():
+    """A stopped process finds the oldest readings of its stall in its socket, then
+    the live ones: judged by what the clock says passed, all of them pass."""
+    from hfuzzy_nav.core.dead_reckoning import EncoderGate
+    gate = EncoderGate(max_wheel_speed_radps=200.0, max_gap_s=1.0)
+    gate.check(0.0, 0.0, 0.0, now_s=0.0)
+    verdicts = [gate.check(0.01 * k, 0.1 * k, 0.1 * k, now_s=10.0)[0] for k in range(1, 30)]
+    assert set(verdicts) == {'use'}
+    assert gate.check(10.0, 100.0, 100.0, now_s=10.0)[0] == 'bridge'
 
 
 def test_a_forged_long_interval_cannot_excuse_a_jump():
+    """The stamps claim 0.94 s passed since the last reading, but the clock says
+    10 ms: the travel is judged over STEP_WINDOW_S."""
     from hfuzzy_nav.core.dead_reckoning import EncoderGate
     gate = EncoderGate(max_wheel_speed_radps=200.0, max_gap_s=1.0)
-    gate.check(0.0, 0.0, 0.0)
-    # 0.94 s later (inside max_gap_s) and 150 rad on: 160 rad/s over the forged interval
-    assert gate.check(0.94, 150.0, 0.0)[0] == 'skip'
-    assert gate.check(0.01, 0.04, 0.04)[0] == 'use'
+    gate.check(0.0, 0.0, 0.0, now_s=0.0)
+    assert gate.check(0.94, 150.0, 0.0, now_s=0.01)[0] == 'skip'
+    assert gate.check(0.94, 150.0, 0.0)[0] == 'skip'                 # and without a clock
+    assert gate.check(0.01, 0.04, 0.04, now_s=0.02)[0] == 'use'
+
+
+def test_a_bridged_gap_moves_the_pose_along_the_exact_arc():
+    """Euler odometry, a 2 s gap on a circle: the bridge takes the arc, so the pose
+    lands where 200 small steps would have put it, not along the first heading."""
+    r, b = 0.1, 0.25
+    fine = DeadReckoning(r, b, 'euler')
+    gap = DeadReckoning(r, b, 'euler')
+    left_radps, right_radps = 4.0, 6.0
+    fine.update(0.0, 0.0, 0.0)
+    gap.update(0.0, 0.0, 0.0)
+    for k in range(1, 201):
+        fine.update(left_radps * 0.01 * k, right_radps * 0.01 * k, 0.01)
+    gap.update(left_radps * 2.0, right_radps * 2.0, 2.0, exact_arc=True)
+    exact = DeadReckoning(r, b, 'exact_arc')
+    exact.update(0.0, 0.0, 0.0)
+    exact.update(left_radps * 2.0, right_radps * 2.0, 2.0)
+    assert (gap.x_m, gap.y_m, gap.theta_rad) == (exact.x_m, exact.y_m, exact.theta_rad)
+    assert math.hypot(gap.x_m - fine.x_m, gap.y_m - fine.y_m) < 0.005   # Euler's own drift
+    euler_jump = DeadReckoning(r, b, 'euler')
+    euler_jump.update(0.0, 0.0, 0.0)
+    euler_jump.update(left_radps * 2.0, right_radps * 2.0, 2.0)
+    assert math.hypot(euler_jump.x_m - exact.x_m, euler_jump.y_m - exact.y_m) > 0.05
 
 
 def test_the_chord_factor_is_sin_h_over_h_to_an_ulp_on_both_sides_of_its_series():

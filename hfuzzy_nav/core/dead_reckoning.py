@@ -103,15 +103,27 @@ class WheelRates:
 
 class EncoderGate:
     """What to do with each encoder reading, so that one glitch cannot corrupt
-    odometry for good: `use` it, `skip` it (not finite, stamped more than
-    `max_gap_s` ahead of the clock, not after the previous one, or moving a
-    wheel faster than the bound), or `restart` from it (the first
-    reading, one after a gap longer than `max_gap_s`, or the
-    `restart_after`-th skipped reading in a row: the source was reset).
-    Readings are judged against the last one used; a step is judged over at
-    most STEP_WINDOW_S, so a forged long interval cannot excuse a jump."""
+    odometry for good: `use` it, `bridge` to it, `skip` it, or `restart` from it.
 
-    USE, SKIP, RESTART = 'use', 'skip', 'restart'
+    - use: the next reading, under max_gap_s after the last one used.
+    - bridge: one after a gap of more than max_gap_s (a stalled node or
+      driver). The angles are absolute, so the travel across the gap is known:
+      odometry integrates it as one arc, and reports the gap.
+    - skip: not finite, stamped more than max_gap_s ahead of the clock, not
+      after the last one used, or moving a wheel faster than
+      max_wheel_speed_radps: physically impossible.
+    - restart: the first reading, or the restart_after-th skipped one in a
+      row (the source was reset: its angles start again).
+
+    A wheel's speed is its travel over the interval between the stamps, but
+    over no more than the node's clock has passed since the last stamp used
+    (`now_s`), or STEP_WINDOW_S, whichever is longer: a stamp cannot claim
+    that more time passed than the clock did, so a forged interval cannot
+    excuse a jump, while readings that arrive late (queued in a stopped
+    process's socket) and then the live ones are judged by what really
+    passed. Without now_s, over at most STEP_WINDOW_S."""
+
+    USE, BRIDGE, SKIP, RESTART = 'use', 'bridge', 'skip', 'restart'
     STEP_WINDOW_S = 0.1
 
     def __init__(self, max_wheel_speed_radps, max_gap_s, restart_after=5):
@@ -122,7 +134,8 @@ class EncoderGate:
         self.skipped = 0
 
     def check(self, t_s, left_rad, right_rad, now_s=None):
-        """(verdict, dt since the last reading used, reason for a skip or restart)."""
+        """(verdict, dt since the last reading used, reason for a skip, bridge or
+        restart). now_s: the node's clock (None before sim time starts)."""
         verdict, reason, may_restart = self._judge(t_s, left_rad, right_rad, now_s)
         if verdict == self.SKIP:
             if not may_restart:   # NaN or future stamps: never a reading to restart from
@@ -146,11 +159,13 @@ class EncoderGate:
         dt = t - self.last[0]
         if dt <= 0.0:
             return self.SKIP, 'stamp not after the previous reading', True
-        if dt > self.max_gap_s:
-            return self.RESTART, f'{dt:.3g} s since the previous reading', True
-        speed = max(abs(left - self.last[1]), abs(right - self.last[2])) / min(dt, self.STEP_WINDOW_S)
+        passed = self.STEP_WINDOW_S if now is None else max(self.STEP_WINDOW_S, now - self.last[0])
+        over = dt if dt < passed else passed
+        speed = max(abs(left - self.last[1]), abs(right - self.last[2])) / over
         if speed > self.max_speed:
             return self.SKIP, f'implies a wheel speed of {speed:.3g} rad/s', True
+        if dt > self.max_gap_s:
+            return self.BRIDGE, f'a gap of {dt:.3g} s bridged', True
         return self.USE, '', True
 
 
@@ -178,8 +193,10 @@ class DeadReckoning:
         self.v_mps = self.w_radps = 0.0
         self.rates.reset()
 
-    def update(self, left_rad, right_rad, dt_s):
+    def update(self, left_rad, right_rad, dt_s, exact_arc=None):
         """Take one encoder reading `dt_s` after the previous one; returns (v, w).
+        exact_arc overrides the integration for this step (a gap is bridged
+        with the exact arc: the heading of its start would be far off).
 
         The first reading (or one with dt_s <= 0) only sets the reference angles.
         """
@@ -189,7 +206,8 @@ class DeadReckoning:
             return self.v_mps, self.w_radps
         (self.x_m, self.y_m, self.theta_rad, self.v_mps, self.w_radps, self.left_radps,
          self.right_radps) = odometry_step(left_rad, right_rad, last[0], last[1], dt_s, self.r,
-                                           self.b, self.exact, self.x_m, self.y_m, self.theta_rad)
+                                           self.b, self.exact if exact_arc is None else exact_arc,
+                                           self.x_m, self.y_m, self.theta_rad)
         return self.v_mps, self.w_radps
 
     def integrate(self, v_mps, w_radps, dt_s):

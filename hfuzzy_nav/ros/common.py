@@ -16,12 +16,19 @@ from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 
 from hfuzzy_nav.core.config import load_yaml
 from hfuzzy_nav.core.errors import ConfigError
+from hfuzzy_nav.core.input_sources import SourceLock
 from hfuzzy_nav.ros.graph import PARENT_PID_ENV
 from hfuzzy_nav.ros.parameters import StartupError, declare, refuse_unknown_overrides
 from hfuzzy_nav.ros.qos import CONTROL_QOS
 
 DIAGNOSTICS_PERIOD_S = 1.0
 PARENT_CHECK_PERIOD_S = 0.5
+SOURCE_CHECK_PERIOD_S = 0.1     # how often the publishers of each watched input are counted
+SEQUENCE_UNSUPPORTED = 2 ** 63  # rmw gives UINT64_MAX where it has no sequence numbers
+# The node's clock is stopped when it has not advanced for this long (steady
+# time): above the /clock period of the slowest simulation (10 ms of sim time
+# at real_time_factor 0.05 is 0.2 s), below the command timeouts' defaults.
+CLOCK_STALL_S = 0.25
 
 
 def guarded(node, callback, what):
@@ -79,6 +86,7 @@ class HfuzzyNode(GuardedNode):
         self.p = declare(self, self.entry.schema)
         self.dropped = {}           # what -> count
         self._reported = {}
+        self.sources = {}           # watched input topic -> (SourceLock, subscription, stops)
         self.diagnostics_pub = self.create_publisher(DiagnosticArray, '/diagnostics', CONTROL_QOS)
         self.create_timer(DIAGNOSTICS_PERIOD_S, self.publish_diagnostics,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
@@ -87,6 +95,52 @@ class HfuzzyNode(GuardedNode):
             self.parent_pid = int(parent)
             self.create_timer(PARENT_CHECK_PERIOD_S, self.check_parent,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def watch_input(self, msg_type, topic, callback, qos_profile, stops):
+        """Subscribe to an input this node acts on, with its publishers counted
+        and one source locked onto (core.input_sources): callback(msg) gets only
+        messages from that source while it is alone. A fault is an ERROR on
+        /diagnostics and a log line naming the topic; with `stops` (commands,
+        encoders) the node also stops the robot (`on_source_fault`) while it
+        lasts. Topics in the parameter shared_inputs may have several publishers."""
+        lock = SourceLock(topic, allow_several=topic in self.p.get('shared_inputs', ()))
+
+        def on_message(msg, info):
+            sequence = info.get('publication_sequence_number') if info else None
+            if sequence is not None and sequence >= SEQUENCE_UNSUPPORTED:
+                sequence = None
+            if lock.arrived(sequence):
+                callback(msg)
+            else:
+                self.drop(topic, lock.fault or 'not from the source locked on')
+        subscription = self.create_subscription(msg_type, topic, on_message, qos_profile)
+        lock.topic = subscription.topic_name    # resolved: namespace and remaps applied
+        if not self.sources:
+            self.create_timer(SOURCE_CHECK_PERIOD_S, self.check_sources,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self.sources[topic] = (lock, subscription, stops)
+        return lock
+
+    def check_sources(self):
+        for topic, (lock, subscription, stops) in self.sources.items():
+            had = lock.fault
+            lock.publishers(subscription.get_publisher_count())
+            fault = lock.fault
+            if fault:
+                self.get_logger().error(f'{fault}' + (': robot stopped' if stops else ''),
+                                        throttle_duration_sec=1.0)
+                if stops and self.active:
+                    self.on_source_fault(topic)
+            elif had:
+                self.get_logger().info(f'{subscription.topic_name}: one publisher again')
+
+    def source_faults(self, stopping_only=False):
+        """The faults of the watched inputs now (those that stop the robot, or all)."""
+        return [lock.fault for lock, _, stops in self.sources.values()
+                if lock.fault and (stops or not stopping_only)]
+
+    def on_source_fault(self, topic):
+        """A watched input that stops the robot is not trusted: send the stop."""
 
     def check_parent(self):
         """Stop when the launcher that started this node is gone (killed with SIGKILL)."""
@@ -112,6 +166,9 @@ class HfuzzyNode(GuardedNode):
             level = DiagnosticStatus.WARN
             message = 'dropped or failed in the last second: ' + ', '.join(
                 f'{k} {n}' for k, n in sorted(fresh.items()))
+        faults = self.source_faults()
+        if faults:
+            level, message = DiagnosticStatus.ERROR, '; '.join(faults)
         status = DiagnosticStatus(level=level, name=self.get_fully_qualified_name(),
                                   message=message, hardware_id=self.entry.name)
         status.values = [KeyValue(key=str(k), value=str(v)) for k, v in
@@ -129,6 +186,8 @@ class HfuzzyNode(GuardedNode):
             self.get_logger().info('managed: waiting for configure and activate')
 
     def on_activate(self, state):
+        for lock, _, _ in self.sources.values():
+            lock.reset()            # the operator's restart accepts a new source
         self.active = True
         self.get_logger().info('active')
         return super().on_activate(state)

@@ -93,10 +93,14 @@ class DiffDriveSimNode(HfuzzyNode):
         self.gt_pub = self.create_publisher(Odometry, 'ground_truth/odom', CONTROL_QOS)
         self.clock_pub = (self.create_publisher(ClockMsg, '/clock', CLOCK_QOS)
                           if self.p['publish_clock'] else None)
-        self.create_subscription(Float64MultiArray, 'wheel_voltages', self.on_volts, CONTROL_QOS)
+        self.watch_input(Float64MultiArray, 'wheel_voltages', self.on_volts, CONTROL_QOS,
+                         stops=True)
         wall_period = period / self.p['real_time_factor']
         self.create_timer(wall_period, self.on_tick, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.publish_state()
+
+    def on_source_fault(self, topic):
+        self.volts = (0.0, 0.0)     # a second driver: the motors get nothing
 
     def on_volts(self, msg):
         if len(msg.data) != 2 or not within(self.robot.supply_voltage_V, *msg.data):

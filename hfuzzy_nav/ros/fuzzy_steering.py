@@ -26,11 +26,12 @@ from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.event_handler import SubscriptionEventCallbacks
 
+from hfuzzy_nav.core.clock_watch import BACK, FORWARD, ClockWatch
 from hfuzzy_nav.core.command_limits import CommandLimiter
 from hfuzzy_nav.core.frames import compose
 from hfuzzy_nav.core.path_follower import FAILED, SUCCEEDED, PathFollower
 from hfuzzy_nav.core.path_timing import is_untimed
-from hfuzzy_nav.ros.common import HfuzzyNode, run, within
+from hfuzzy_nav.ros.common import CLOCK_STALL_S, HfuzzyNode, run, within
 from hfuzzy_nav.ros.conversions import (MAX_COORDINATE_M, path_arrays, planar_pose,
                                         reference_to_path, s_to_stamp, stamp_to_s,
                                         timed_path_to_reference)
@@ -64,6 +65,7 @@ class FuzzySteeringNode(HfuzzyNode):
         self.last_relay_wall_s = None
         self.zeros_left = 0
         self.last_command_s = None
+        self.clock_watch = ClockWatch(CLOCK_STALL_S)
         self.recent_paths = []
         self.limiter = CommandLimiter(*(self.p[k] for k in LIMIT_KEYS))
         self.map_to_odom = EdgeListener(self.p['map_frame_id'], self.p['frame_id'],
@@ -80,8 +82,8 @@ class FuzzySteeringNode(HfuzzyNode):
                                  LATCHED_QOS, event_callbacks=quiet)   # volatile publishers: the other one
         self.create_subscription(Path, 'reference_path', lambda m: self.on_path(m, 'volatile'),
                                  PATH_QOS)
-        self.create_subscription(Odometry, 'odom', self.on_odom, SENSOR_QOS)
-        self.create_subscription(Twist, 'cmd_vel_in', self.on_cmd_in, CONTROL_QOS)
+        self.watch_input(Odometry, 'odom', self.on_odom, SENSOR_QOS, stops=True)
+        self.watch_input(Twist, 'cmd_vel_in', self.on_cmd_in, CONTROL_QOS, stops=True)
         if TFMessage is not None:
             self.create_subscription(TFMessage, '/tf', self.map_to_odom.on_message, TF_QOS)
             self.create_subscription(TFMessage, '/tf_static', self.map_to_odom.on_static,
@@ -224,9 +226,29 @@ class FuzzySteeringNode(HfuzzyNode):
     def on_inactive(self):
         self.stop('deactivated', ('aborted', 0, 'the controller was deactivated'))
 
+    def on_source_fault(self, topic):
+        why = f'{topic}: not one trusted publisher'
+        if self.follower.following:
+            self.get_logger().error(f'{why}: the path is dropped')
+        self.stop(why, ('aborted', 0, why))
+
+    def watch_clock(self):
+        """On a jump of the clock: stop, and drop the path (it was timed on the old clock)."""
+        event = self.clock_watch.sample(self.get_clock().now().nanoseconds * 1e-9,
+                                        time.monotonic())
+        if event in (BACK, FORWARD):
+            self.last_command_s = None
+            self.last_relay_wall_s = None
+            following = self.follower.following
+            why = f'the clock jumped {event}'
+            self.get_logger().warning(f'{why}: stopped' + (', the path timed on the old clock '
+                                                           'dropped' if following else ''))
+            self.stop(why, ('aborted', 0, f'{why}: the path was timed on the old clock'))
+
     # -- the loop -----------------------------------------------------------
 
     def on_odom(self, msg):
+        self.watch_clock()
         pose = planar_pose(msg.pose.pose)
         if pose is None or not within(MAX_COORDINATE_M, *pose[:2]):
             self.drop('odom', 'pose not finite or beyond 1e6 m')

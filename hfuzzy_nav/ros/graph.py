@@ -51,6 +51,10 @@ STEERING_LIMITS = (
 MANAGED = Param('managed', 'bool', '', 'a lifecycle node that waits for configure and activate '
                 '(Nav2 lifecycle manager); false: it activates itself', default=False,
                 read_only=True)
+SHARED_INPUTS = Param('shared_inputs', 'string_array', '', 'input topics (as the node names '
+                      'them) that may have several publishers; on any other, a second publisher '
+                      'is a fault, and on commands and encoders it stops the robot',
+                      default=[], read_only=True)
 CMD_VEL_STAMPED = Param('cmd_vel_stamped', 'bool', '', 'cmd_vel is geometry_msgs/TwistStamped '
                         '(Jazzy diff_drive_controller) instead of Twist', default=False,
                         read_only=True)
@@ -102,6 +106,7 @@ NODES = (
     NodeEntry('diff_drive_sim', 'hfuzzy_nav.ros.diff_drive_sim',
               'the simulated robot: wheel_voltages in; joint_states, ground_truth/odom, /clock out',
               Schema('diff_drive_sim', [
+                  SHARED_INPUTS,
                   Param('publish_period_s', 'double', 's', 'encoder and ground-truth period, '
                         'simulated', default=0.01, low=1e-3, high=1.0, read_only=True),
                   Param('real_time_factor', 'double', '', 'simulated seconds per wall second '
@@ -120,6 +125,7 @@ NODES = (
     NodeEntry('odometry', 'hfuzzy_nav.ros.odometry',
               'dead reckoning: joint_states, pose_correction in; odom out',
               Schema('odometry', [
+                  SHARED_INPUTS,
                   *_frames('odometry'),
                   *JOINT_NAMES,
                   *_pose('odometry'),
@@ -131,8 +137,9 @@ NODES = (
                   Param('correction_gain', 'double', '', 'weight of a pose_correction: 1 moves '
                         'the map pose to the fix', default=1.0, low=1e-3, high=1.0),
                   MAX_WHEEL_SPEED,
-                  Param('max_gap_s', 'double', 's', 'readings further apart restart the '
-                        'integration; stamps this far in the future are dropped', default=1.0,
+                  Param('max_gap_s', 'double', 's', 'readings further apart are a gap: its '
+                        'travel is integrated as one exact arc and reported on /diagnostics; '
+                        'stamps this far in the future are dropped', default=1.0,
                         low=0.01, high=60.0),
                   Param('restart_after', 'integer', '', 'after this many dropped readings in a '
                         'row, restart from the next (the encoders were reset)', default=5, low=1,
@@ -147,6 +154,7 @@ NODES = (
     NodeEntry('velocity_controller', 'hfuzzy_nav.ros.velocity_controller',
               'the PFLC and PFAC (or PI wheel loops): cmd_vel, joint_states in; wheel_voltages out',
               Schema('velocity_controller', [
+                  SHARED_INPUTS,
                   CMD_VEL_STAMPED,
                   MANAGED,
                   Param('output', 'string', '', 'volts: [left_V, right_V] on wheel_voltages; duty: '
@@ -171,6 +179,7 @@ NODES = (
     NodeEntry('fuzzy_steering', 'hfuzzy_nav.ros.fuzzy_steering',
               'the FS (or a baseline law): reference_path, odom, cmd_vel_in in; cmd_vel out',
               Schema('fuzzy_steering', [
+                  SHARED_INPUTS,
                   Param('mode', 'string', '', 'position: track reference_path; velocity: relay '
                         'cmd_vel_in', default='position', choices=MODES),
                   Param('done_after_s', 'double', 's', 'a path is done this long after its last '

@@ -4,15 +4,22 @@ The integration (`odometry.integration`) is the preset's.
 
 A `pose_correction` (the paper's environmental sensors) never makes odom
 jump (REP-105): it is a pose in `map_frame_id`, and moves the map -> odom
-transform, broadcast with every odom message from the first fix on."""
+transform, broadcast with every odom message from the first fix on.
+
+After a gap in the readings (a stalled driver, or this node stopped) the
+travel across it is integrated as one exact arc from the absolute encoder
+angles, and the gap is reported on /diagnostics (EncoderGate)."""
+import time
+
 from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import PoseWithCovarianceStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import JointState
 
+from hfuzzy_nav.core.clock_watch import BACK, FORWARD, ClockWatch
 from hfuzzy_nav.core.dead_reckoning import DeadReckoning, EncoderGate
 from hfuzzy_nav.core.frames import IDENTITY, corrected_map_to_odom
-from hfuzzy_nav.ros.common import HfuzzyNode, run, within
+from hfuzzy_nav.ros.common import CLOCK_STALL_S, HfuzzyNode, run, within
 from hfuzzy_nav.ros.conversions import MAX_COORDINATE_M, odometry_msg, planar_pose, stamp_to_s
 from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.parameters import StartupError, accept, check_updates, declare_robot
@@ -34,9 +41,12 @@ class OdometryNode(HfuzzyNode):
         self.dead_reckoning = DeadReckoning(robot['wheel_radius_m'], robot['half_track_m'],
                                             preset.odometry_integration, p['initial_x_m'],
                                             p['initial_y_m'], p['initial_theta_rad'])
-        self.gate = EncoderGate(p['max_wheel_speed_radps'], p['max_gap_s'], p['restart_after'])
+        self.gate = self.new_gate()
+        self.clock_watch = ClockWatch(CLOCK_STALL_S)
         self.map_to_odom = None          # (x, y, theta) once a fix came
         self.last_stamp_s = None
+        self.received_s = None           # steady clock
+        self.gaps = []                   # lengths of the gaps bridged since the last report
         self.published = 0
         self.pub = self.create_publisher(Odometry, 'odom', CONTROL_QOS)
         self.tf_pub = None
@@ -45,10 +55,14 @@ class OdometryNode(HfuzzyNode):
                 raise StartupError('publish_tf: tf2_msgs is not installed (scripts/setup-venv '
                                    'builds it; on ROS, install ros-jazzy-tf2-msgs)')
             self.tf_pub = self.create_publisher(TFMessage, '/tf', TF_QOS)
-        self.create_subscription(JointState, 'joint_states', self.on_joints, SENSOR_QOS)
+        self.watch_input(JointState, 'joint_states', self.on_joints, SENSOR_QOS, stops=False)
         self.create_subscription(PoseWithCovarianceStamped, 'pose_correction', self.on_correction,
                                  CONTROL_QOS)
         self.add_on_set_parameters_callback(self.on_parameters)
+
+    def new_gate(self):
+        p = self.p
+        return EncoderGate(p['max_wheel_speed_radps'], p['max_gap_s'], p['restart_after'])
 
     def on_parameters(self, params):
         updates, reason = check_updates(self.params, params)
@@ -66,17 +80,29 @@ class OdometryNode(HfuzzyNode):
                                       throttle_duration_sec=1.0)
             return
         now = self.get_clock().now().nanoseconds * 1e-9
+        received = time.monotonic()
+        event = self.clock_watch.sample(now, received)
+        if event in (BACK, FORWARD):
+            # Readings stamped on the old clock would be skipped as out of order,
+            # one after the other: start again from the next, the pose kept.
+            self.get_logger().warning(f'the clock jumped {event}: the integration goes on from '
+                                      'the next reading')
+            self.gate = self.new_gate()
         verdict, dt, reason = self.gate.check(stamp_to_s(msg.header.stamp), left, right,
                                               now if now > 0.0 else None)
         if verdict == EncoderGate.SKIP:
             self.drop('joint_states', reason)
             return
+        self.received_s = received
         dr = self.dead_reckoning
         if verdict == EncoderGate.RESTART:
             if reason:
                 self.get_logger().warning(f'encoders: restarting the integration ({reason})')
             dr.rates.reset()
-        v, w = dr.update(left, right, dt)
+        elif verdict == EncoderGate.BRIDGE:
+            self.gaps.append(dt)
+            self.get_logger().warning(f'encoders: {reason} (the travel across it as one arc)')
+        v, w = dr.update(left, right, dt, True if verdict == EncoderGate.BRIDGE else None)
         stamp = msg.header.stamp
         self.last_stamp_s = stamp_to_s(stamp)
         self.published += 1
@@ -113,15 +139,23 @@ class OdometryNode(HfuzzyNode):
     def diagnostic_values(self):
         now = self.get_clock().now().nanoseconds * 1e-9
         age = now - self.last_stamp_s if self.last_stamp_s is not None else None
+        if age is not None and self.received_s is not None:   # a stopped ROS clock must not hide silence
+            age = max(age, time.monotonic() - self.received_s)
         count, self.published = self.published, 0
+        gaps, self.gaps = self.gaps, []
         values = {'odom rate Hz': count, 'joint_states age s':
                   'never' if age is None else f'{age:.3f}',
                   'map -> odom': 'none yet' if self.map_to_odom is None
                   else '%.3f %.3f %.3f' % self.map_to_odom}
+        if gaps:
+            values['gaps bridged s'] = ' '.join(f'{g:.3f}' for g in gaps)
         if age is None:
             return DiagnosticStatus.WARN, 'no joint_states yet', values
         if age > self.p['max_gap_s']:
             return DiagnosticStatus.ERROR, f'joint_states stale for {age:.1f} s', values
+        if gaps:
+            return DiagnosticStatus.WARN, (f'bridged a gap of {max(gaps):.1f} s in the '
+                                           'encoder readings'), values
         return DiagnosticStatus.OK, 'running', values
 
 

@@ -8,7 +8,12 @@ wheel_voltages. Output `duty`: [left, right] in [-1, 1] on wheel_commands,
 the volts divided by the bus voltage of battery_state (supply_voltage_V
 without one): what a ros2_control forward command controller takes on
 <controller>/commands. 0 V when cmd_vel is stale, when it is exactly zero
-(stop_on_zero_command), when the encoders stop, and on deactivation."""
+(stop_on_zero_command), when the encoders stop, and on deactivation.
+
+Safe among other nodes and clocks: a second publisher on cmd_vel or
+joint_states stops the wheels (ros.common watch_input); commands age by the
+steady clock while the node's clock is stopped (sim time with its source
+dead), and a jump of the clock drops the command (core.clock_watch)."""
 import time
 
 from diagnostic_msgs.msg import DiagnosticStatus
@@ -17,8 +22,9 @@ from rclpy.clock import Clock, ClockType
 from sensor_msgs.msg import BatteryState, JointState
 from std_msgs.msg import Float64MultiArray, MultiArrayDimension
 
+from hfuzzy_nav.core.clock_watch import OK, STALLED, ClockWatch, InputAge
 from hfuzzy_nav.core.dead_reckoning import WheelRates, body_velocity
-from hfuzzy_nav.ros.common import HfuzzyNode, run, within
+from hfuzzy_nav.ros.common import CLOCK_STALL_S, HfuzzyNode, run, within
 from hfuzzy_nav.ros.conversions import stamp_to_s
 from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.parameters import accept, declare_robot
@@ -42,7 +48,8 @@ class VelocityControllerNode(HfuzzyNode):
         self.params = dict(self.entry.schema.by_name, **robot_params)
         self.controller = self.make_controller(self.presets.preset)
         self.command = (0.0, 0.0)
-        self.command_time_s = None       # node clock (sim time when used)
+        self.command_age = InputAge()
+        self.clock_watch = ClockWatch(CLOCK_STALL_S)
         self.encoder_wall_s = None       # steady clock
         self.last_encoder_stamp_s = None
         self.periods = []                # the first readings' intervals, for the rate check
@@ -55,13 +62,13 @@ class VelocityControllerNode(HfuzzyNode):
         self.pub = self.create_publisher(Float64MultiArray,
                                          'wheel_commands' if duty else 'wheel_voltages', CONTROL_QOS)
         if duty:
-            self.create_subscription(BatteryState, 'battery_state', self.on_battery, SENSOR_QOS)
+            self.watch_input(BatteryState, 'battery_state', self.on_battery, SENSOR_QOS, stops=False)
         if self.p['cmd_vel_stamped']:
-            self.create_subscription(TwistStamped, 'cmd_vel', lambda m: self.on_cmd(m.twist, m.header.stamp),
-                                     CONTROL_QOS)
+            self.watch_input(TwistStamped, 'cmd_vel', lambda m: self.on_cmd(m.twist, m.header.stamp),
+                             CONTROL_QOS, stops=True)
         else:
-            self.create_subscription(Twist, 'cmd_vel', self.on_cmd, CONTROL_QOS)
-        self.create_subscription(JointState, 'joint_states', self.on_joints, SENSOR_QOS)
+            self.watch_input(Twist, 'cmd_vel', self.on_cmd, CONTROL_QOS, stops=True)
+        self.watch_input(JointState, 'joint_states', self.on_joints, SENSOR_QOS, stops=True)
         self.create_timer(0.05, self.on_watchdog, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.add_on_set_parameters_callback(self.on_parameters)
 
@@ -84,6 +91,28 @@ class VelocityControllerNode(HfuzzyNode):
     def now_s(self):
         return self.get_clock().now().nanoseconds * 1e-9
 
+    def watch_clock(self):
+        """Sample the clock watch; on a jump, stop and drop the command (it was
+        timed on the old clock). Returns (ROS time, steady time)."""
+        now, steady = self.now_s(), time.monotonic()
+        event = self.clock_watch.sample(now, steady)
+        if event not in (OK, STALLED):
+            self.get_logger().warning(f'the clock jumped {event}: wheels at 0 V, the command '
+                                      'dropped until a new one comes')
+            self.command_age.forget()
+            self.last_encoder_stamp_s = None
+            self.rates.reset()
+            if self.active:
+                self.publish_zero()
+        return now, steady
+
+    def command_stale(self, now, steady):
+        age = self.command_age.age_s(now, steady, self.clock_watch.stalled)
+        return age is None or age > self.p['cmd_vel_timeout_s']
+
+    def on_source_fault(self, topic):
+        self.publish_zero()
+
     def on_cmd(self, twist, stamp=None):
         if not (within(self.p['max_speed_mps'], twist.linear.x)
                 and within(self.p['max_rate_radps'], twist.angular.z)):
@@ -91,11 +120,12 @@ class VelocityControllerNode(HfuzzyNode):
                                  f'({twist.linear.x:.3g} m/s, {twist.angular.z:.3g} rad/s)')
             return
         self.command = (twist.linear.x, twist.angular.z)
-        now = self.now_s()
+        now, steady = self.watch_clock()
         stamped = stamp_to_s(stamp) if stamp is not None else 0.0
         # A stamped command is as old as its stamp (as diff_drive_controller times
         # it out); an unstamped one, or a stamp from the future, counts from now.
-        self.command_time_s = stamped if 0.0 < stamped <= now else now
+        sent = stamped if 0.0 < stamped <= now else now
+        self.command_age.arrived(sent, steady - (now - sent))
         if self.active and self.command == (0.0, 0.0) and self.p['stop_on_zero_command']:
             self.publish_zero()     # at once, not at the next encoder reading
 
@@ -150,12 +180,11 @@ class VelocityControllerNode(HfuzzyNode):
         if not within(self.p['max_wheel_speed_radps'], *speeds):
             self.drop('joint_states', 'wheel speed not finite or beyond max_wheel_speed_radps')
             return
-        self.encoder_wall_s = time.monotonic()
+        now, steady = self.watch_clock()
+        self.encoder_wall_s = steady
         dt = self.interval(stamp_s)
-        # abs(): after the clock jumps back (a simulation restarted) old commands are stale too
-        stale = (self.command_time_s is None
-                 or abs(self.now_s() - self.command_time_s) > self.p['cmd_vel_timeout_s'])
-        if stale or (self.command == (0.0, 0.0) and self.p['stop_on_zero_command']):
+        if (self.command_stale(now, steady) or self.source_faults(stopping_only=True)
+                or (self.command == (0.0, 0.0) and self.p['stop_on_zero_command'])):
             self.publish_zero()
             return
         v, w = body_velocity(speeds[0], speeds[1], self.robot['wheel_radius_m'],
@@ -172,6 +201,11 @@ class VelocityControllerNode(HfuzzyNode):
     def on_watchdog(self):
         if not self.active:
             return
+        now, steady = self.watch_clock()
+        if self.clock_watch.stalled and self.command_stale(now, steady) and not self.zeroed:
+            self.get_logger().warning('the clock stopped and cmd_vel is stale by the steady '
+                                      'clock: wheels at 0 V')
+            self.publish_zero()
         if self.encoder_wall_s is None or time.monotonic() - self.encoder_wall_s > self.p['encoder_timeout_s']:
             if self.encoder_wall_s is not None and not self.zeroed:
                 self.get_logger().warning('encoders stale: wheels at 0 V')
@@ -204,14 +238,16 @@ class VelocityControllerNode(HfuzzyNode):
         stats, self.stats = self.stats, {'outputs': 0, 'saturated': 0, 'latency_s': 0.0}
         now_wall = time.monotonic()
         enc_age = None if self.encoder_wall_s is None else now_wall - self.encoder_wall_s
-        cmd_age = None if self.command_time_s is None else self.now_s() - self.command_time_s
+        cmd_age = self.command_age.age_s(self.now_s(), now_wall, self.clock_watch.stalled)
         share = stats['saturated'] / stats['outputs'] if stats['outputs'] else 0.0
         values = {'output rate Hz': stats['outputs'],
                   'joint_states age s': 'never' if enc_age is None else f'{enc_age:.3f}',
                   'cmd_vel age s': 'never' if cmd_age is None else f'{cmd_age:.3f}',
                   'saturated share': f'{share:.2f}',
                   'max latency s': f"{stats['latency_s']:.4f}",
-                  'bus voltage V': f'{self.bus_voltage():.2f}', 'active': self.active}
+                  'bus voltage V': f'{self.bus_voltage():.2f}', 'active': self.active,
+                  'clock': 'stopped' if self.clock_watch.stalled else 'running',
+                  'clock jumps': self.clock_watch.jumps}
         if not self.active:
             return DiagnosticStatus.OK, 'inactive', values
         if enc_age is None or enc_age > self.p['encoder_timeout_s']:
