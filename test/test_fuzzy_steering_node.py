@@ -155,3 +155,64 @@ def test_nan_odometry_is_dropped(probe, steering):
     probe.spin_for(0.3)
     assert len(cmds) == count  # NaN odometry drives no commands
     assert all(math.isfinite(c.linear.x) and math.isfinite(c.angular.z) for c in cmds)
+
+
+PUBLISH_OVERSIZED = """
+import struct, sys, time
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
+from rclpy.serialization import serialize_message
+poses = int(sys.argv[1])
+one = Path()
+one.header.frame_id = 'odom'
+one.poses = [PoseStamped()]
+raw = serialize_message(one)
+at = 4 + 8 + 4 + 8          # encapsulation, stamp, 'odom' with its length and NUL, padded
+assert struct.unpack_from('<I', raw, at)[0] == 1 and len(raw) - at - 4 == 72
+huge = raw[:at] + struct.pack('<I', poses) + raw[at + 4:] * poses
+rclpy.init()
+node = rclpy.create_node('oversized_path')
+pub = node.create_publisher(Path, 'reference_path', 1)
+while pub.get_subscription_count() == 0:
+    rclpy.spin_once(node, timeout_sec=0.05)
+time.sleep(0.5)
+print('publishing', flush=True)
+pub.publish(huge)
+time.sleep(3.0)
+"""
+
+
+def test_an_oversized_path_is_refused_from_its_length_and_the_commands_go_on(probe, procs,
+                                                                            steering):
+    """1,000,000 poses (72 MB, from a process of its own) while a path is followed:
+    refused from its pose count without being deserialized (that took 15.6 s),
+    the path followed on. The longest gap between commands is bounded at 1 s
+    here: what remains (0.16-0.4 s measured) is rclpy copying the 72 MB into
+    Python with the GIL held, before any of this package's code runs. (A
+    PoseStamped with an empty frame is 72 bytes, a multiple of the CDR
+    alignment, so the poses repeat byte for byte.)"""
+    import subprocess
+    import sys
+    cmds, odom, path, _ = steering
+    arrivals = []
+    probe.node.create_subscription(Twist, 'cmd_vel', lambda m: arrivals.append(
+        (time.monotonic(), m.linear.x)), 10)
+    publish_odom(probe, odom)
+    path.publish(straight_path(now_s(probe) - 2.0))
+    probe.spin_until(lambda: cmds and cmds[-1].linear.x > 0.3, 20.0, 'a tracking command')
+    publisher = subprocess.Popen([sys.executable, '-c', PUBLISH_OVERSIZED, '1000000'],
+                                 stdout=subprocess.PIPE, text=True)
+    try:
+        assert publisher.stdout.readline().strip() == 'publishing'
+        t0 = time.monotonic()
+        probe.spin_for(3.0)
+    finally:
+        publisher.kill()
+        publisher.wait(10)
+    during = [t for t, _ in arrivals if t >= t0]
+    gaps = [b - a for a, b in zip(during, during[1:])]
+    print(f'longest cmd_vel gap while refused: {max(gaps):.3f} s')
+    assert during and max(gaps) < 1.0, f'longest cmd_vel gap {max(gaps):.3f} s'
+    assert arrivals[-1][1] > 0.3, 'the path followed was stopped'
+    assert 'refused: 1000000 poses, more than max_path_poses 100000' in procs[0].output()

@@ -1,5 +1,6 @@
 """Between ROS messages and the core's plain numbers (messages only, no rclpy)."""
 import math
+import struct
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped, Quaternion
@@ -7,9 +8,27 @@ from nav_msgs.msg import Odometry, Path
 
 from hfuzzy_nav.core.reference import SampledReference
 from hfuzzy_nav.core.scenarios import MAX_DURATION_S
+from hfuzzy_nav.ros.graph import MAX_PATH_POSES
 
 MAX_COORDINATE_M = 1e6      # poses (paths, odometry, corrections) beyond this are refused
-MAX_PATH_POSES = 100_000
+
+
+def path_pose_count(raw):
+    """The number of poses of a serialized nav_msgs/Path (CDR), read from its
+    header without deserializing it: a path too long is refused from this,
+    before any of it is turned into Python objects. ValueError for bytes too
+    short to be a Path. CDR: a 4-byte encapsulation (its second byte 1 for
+    little endian), then the header (stamp: 2 x 4 bytes; frame_id: a 4-byte
+    length, the bytes, padding to 4), then the poses' 4-byte count."""
+    if len(raw) < 16:
+        raise ValueError(f'{len(raw)} bytes are not a nav_msgs/Path')
+    order = '<' if raw[1] == 1 else '>'
+    (frame_len,) = struct.unpack_from(order + 'I', raw, 4 + 8)
+    at = 8 + 4 + frame_len
+    at += -at % 4
+    if 4 + at + 4 > len(raw):
+        raise ValueError(f'{len(raw)} bytes are not a nav_msgs/Path (frame_id of {frame_len})')
+    return struct.unpack_from(order + 'I', raw, 4 + at)[0]
 
 
 def stamp_to_s(stamp):
@@ -53,11 +72,11 @@ def reference_to_path(sampled, start_time_s, frame_id='odom'):
     return msg
 
 
-def path_arrays(msg):
-    """(stamps s, xs, ys, yaws) of a nav_msgs/Path, checked: 2 to MAX_PATH_POSES
+def path_arrays(msg, max_poses=MAX_PATH_POSES):
+    """(stamps s, xs, ys, yaws) of a nav_msgs/Path, checked: 2 to max_poses
     poses, finite coordinates within MAX_COORDINATE_M. Raises ValueError."""
-    if not 2 <= len(msg.poses) <= MAX_PATH_POSES:
-        raise ValueError(f'a reference path needs 2 to {MAX_PATH_POSES} poses, got {len(msg.poses)}')
+    if not 2 <= len(msg.poses) <= max_poses:
+        raise ValueError(f'a reference path needs 2 to {max_poses} poses, got {len(msg.poses)}')
     t = [stamp_to_s(p.header.stamp) for p in msg.poses]
     xs = [p.pose.position.x for p in msg.poses]
     ys = [p.pose.position.y for p in msg.poses]

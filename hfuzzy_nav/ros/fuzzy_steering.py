@@ -25,6 +25,7 @@ from diagnostic_msgs.msg import DiagnosticStatus
 from geometry_msgs.msg import Twist, TwistStamped
 from nav_msgs.msg import Odometry, Path
 from rclpy.event_handler import SubscriptionEventCallbacks
+from rclpy.serialization import deserialize_message
 
 from hfuzzy_nav.core.clock_watch import BACK, FORWARD, ClockWatch
 from hfuzzy_nav.core.command_limits import CommandLimiter
@@ -32,7 +33,8 @@ from hfuzzy_nav.core.frames import compose
 from hfuzzy_nav.core.path_follower import FAILED, SUCCEEDED, PathFollower
 from hfuzzy_nav.core.path_timing import is_untimed
 from hfuzzy_nav.ros.common import CLOCK_STALL_S, HfuzzyNode, run, within
-from hfuzzy_nav.ros.conversions import (MAX_COORDINATE_M, path_arrays, planar_pose,
+from hfuzzy_nav.ros.conversions import (MAX_COORDINATE_M, path_arrays, path_pose_count,
+                                        planar_pose,
                                         reference_to_path, s_to_stamp, stamp_to_s,
                                         timed_path_to_reference)
 from hfuzzy_nav.ros.graph import node
@@ -78,10 +80,12 @@ class FuzzySteeringNode(HfuzzyNode):
         # a bag needs to compare the run against.
         self.followed_pub = self.create_publisher(Path, 'followed_path', LATCHED_QOS)
         quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
-        self.create_subscription(Path, 'reference_path', lambda m: self.on_path(m, 'latched'),
-                                 LATCHED_QOS, event_callbacks=quiet)   # volatile publishers: the other one
-        self.create_subscription(Path, 'reference_path', lambda m: self.on_path(m, 'volatile'),
-                                 PATH_QOS)
+        # Raw: a path is refused from its length before it is deserialized.
+        self.create_subscription(Path, 'reference_path', lambda m: self.on_raw_path(m, 'latched'),
+                                 LATCHED_QOS, event_callbacks=quiet,    # volatile publishers: the other one
+                                 raw=True)
+        self.create_subscription(Path, 'reference_path', lambda m: self.on_raw_path(m, 'volatile'),
+                                 PATH_QOS, raw=True)
         self.watch_input(Odometry, 'odom', self.on_odom, SENSOR_QOS, stops=True)
         self.watch_input(Twist, 'cmd_vel_in', self.on_cmd_in, CONTROL_QOS, stops=True)
         if TFMessage is not None:
@@ -123,12 +127,28 @@ class FuzzySteeringNode(HfuzzyNode):
 
     # -- paths --------------------------------------------------------------
 
-    def on_path(self, msg, via):
+    def on_raw_path(self, raw, via):
+        """A serialized Path: refused from its pose count when too long (in
+        microseconds: the current reference goes on), else deserialized."""
         now = time.monotonic()
         self.recent_paths = [r for r in self.recent_paths if now - r[2] < DUPLICATE_WINDOW_S]
-        if any(v != via and msg == m for m, v, _ in self.recent_paths):
+        if any(v != via and raw == m for m, v, _ in self.recent_paths):
             return        # a transient-local publisher's path, on the other subscription too
-        self.recent_paths.append((msg, via, now))
+        self.recent_paths.append((raw, via, now))
+        try:
+            count = path_pose_count(raw)
+        except ValueError as exc:
+            self.drop('reference_path', str(exc))
+            return
+        if count > self.p['max_path_poses']:
+            self.get_logger().error(f'reference path refused: {count} poses, more than '
+                                    f"max_path_poses {self.p['max_path_poses']}",
+                                    throttle_duration_sec=1.0)
+            self.drop('reference_path', f'{count} poses: over max_path_poses')
+            return
+        self.on_path(deserialize_message(raw, Path))
+
+    def on_path(self, msg):
         if not msg.poses:
             if self.goal is not None:
                 self.drop('reference_path', 'an empty path does not cancel a follow_path goal: '
@@ -161,7 +181,7 @@ class FuzzySteeringNode(HfuzzyNode):
             raise TransformMissing(f"no fresh {self.p['map_frame_id']} -> {self.p['frame_id']} "
                                    f"transform on /tf (within transform_timeout_s "
                                    f"{self.p['transform_timeout_s']:g} s)")
-        t, xs, ys, th = path_arrays(msg)
+        t, xs, ys, th = path_arrays(msg, self.p['max_path_poses'])
         was_idle = not self.follower.following
         untimed = is_untimed(t)
         if untimed:

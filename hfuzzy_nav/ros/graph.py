@@ -51,6 +51,7 @@ STEERING_LIMITS = (
 MANAGED = Param('managed', 'bool', '', 'a lifecycle node that waits for configure and activate '
                 '(Nav2 lifecycle manager); false: it activates itself', default=False,
                 read_only=True)
+MAX_PATH_POSES = 100_000    # the most poses a reference path or follow_path goal may have
 SHARED_INPUTS = Param('shared_inputs', 'string_array', '', 'input topics (as the node names '
                       'them) that may have several publishers; on any other, a second publisher '
                       'is a fault, and on commands and encoders it stops the robot',
@@ -180,6 +181,10 @@ NODES = (
               'the FS (or a baseline law): reference_path, odom, cmd_vel_in in; cmd_vel out',
               Schema('fuzzy_steering', [
                   SHARED_INPUTS,
+                  Param('max_path_poses', 'integer', '', 'longer reference paths and follow_path '
+                        'goals are refused, a path on reference_path from its length before it '
+                        'is deserialized', default=MAX_PATH_POSES, low=2, high=MAX_PATH_POSES,
+                        read_only=True),
                   Param('mode', 'string', '', 'position: track reference_path; velocity: relay '
                         'cmd_vel_in', default='position', choices=MODES),
                   Param('done_after_s', 'double', 's', 'a path is done this long after its last '
