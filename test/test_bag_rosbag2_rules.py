@@ -554,7 +554,7 @@ def test_a_repaired_bag_passes_too(tmp_path):
     with open(mcap, 'r+b') as fh:
         fh.truncate(int(mcap.stat().st_size * 0.7))   # as a recorder killed with SIGKILL leaves it
     (bag / 'metadata.yaml').unlink()
-    _, counts = repair(bag)
+    _, counts, _ = repair(bag)
     assert counts['/reference_path'] == 1 and 1000 < counts['/cmd_vel'] < 3000
     check_bag(bag, counts)
 
@@ -789,7 +789,7 @@ def test_this_packages_older_version_9_string_bags_read_with_their_qos(tmp_path)
     assert r.qos['/reference_path'][0]['durability'] == 'transient_local'
     # and `repair` rewrites it in rosbag2 Jazzy's form
     (bag / 'metadata.yaml').unlink()
-    _, repaired = repair(bag)
+    _, repaired, _ = repair(bag)
     assert repaired == counts
     check_bag(bag, counts)
 

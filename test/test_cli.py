@@ -230,3 +230,23 @@ def test_setup_installs_every_package_of_the_tree():
     on_disk = {'.'.join(p.parent.relative_to(ROOT / 'hfuzzy_nav').parts)
                for p in (ROOT / 'hfuzzy_nav').rglob('__init__.py')} - {''}
     assert set(subpackages) == on_disk
+
+
+@pytest.mark.parametrize('value', ['-1', 'abc', '233', '1.5'])
+def test_a_bad_ros_domain_id_is_one_line_for_the_dds_commands_and_the_nodes(value, monkeypatch,
+                                                                           capsys):
+    from hfuzzy_nav.cli import main
+    from hfuzzy_nav.ros.common import run
+    from hfuzzy_nav.ros.odometry import OdometryNode
+    monkeypatch.setenv('ROS_DOMAIN_ID', value)
+    assert main(['play', 'no_such_bag']) == 2
+    assert run(OdometryNode, ['odometry']) == 2
+    err = capsys.readouterr().err.splitlines()
+    want = f"ROS_DOMAIN_ID='{value}': must be an integer from 0 to 232"
+    assert err == [f'hfuzzy-nav: error: {want}', f'[odometry] error: {want}']
+
+
+def test_valid_ros_domain_ids():
+    from hfuzzy_nav.ros.graph import domain_id_problem
+    assert all(domain_id_problem(env) is None for env in
+               ({}, {'ROS_DOMAIN_ID': ''}, {'ROS_DOMAIN_ID': '0'}, {'ROS_DOMAIN_ID': '232'}))

@@ -14,7 +14,7 @@ from ros_harness import NodeProc
 from test_fuzzy_steering_node import MODULE, OdomStream
 from untimed_paths import untimed_path
 
-LIMITS = ('-p', 'max_speed_mps:=0.5', '-p', 'max_accel_mps2:=1.0', '-p', 'max_rate_radps:=1.0',
+LIMITS = ('-p', 'max_speed_mps:=0.5', '-p', 'cruise_speed_mps:=0.5', '-p', 'max_accel_mps2:=1.0', '-p', 'max_rate_radps:=1.0',
           '-p', 'max_angular_accel_radps2:=4.0')
 
 

@@ -12,21 +12,35 @@ TEXT = (ROOT / 'config' / 'hfuzzy_nav.params.yaml').read_text()
 SECTIONS = yaml.safe_load(TEXT)
 
 
+def params_of(section):
+    """The parameters a section may set: its node's, or (/**) every node's."""
+    name = section.rsplit('/', 1)[-1]
+    entries = graph.NODES if name in ('**', '*') else (graph.node(name),)
+    return {p.name: p for entry in entries for p in entry.schema.params}
+
+
 @pytest.mark.parametrize('section', sorted(SECTIONS))
 def test_every_key_is_declared_by_its_node_and_valid(section):
-    name = section.rsplit('/', 1)[-1]
-    entry = graph.node(name)
+    known = params_of(section)
     for key, value in SECTIONS[section]['ros__parameters'].items():
-        param = entry.schema.by_name.get(key)
-        assert param is not None, f'{section}: {key} is not a parameter of {name}'
+        param = known.get(key)
+        assert param is not None, f'{section}: {key} is not a parameter of its node'
         param.check(value, section, key)
+
+
+def test_the_shipped_file_keeps_the_schemas_cautious_limits():
+    """Nothing in it raises a speed or acceleration limit: it is the file a user
+    copies onto a robot (the scenario runs get the paper's limits from the launchers)."""
+    for section, body in SECTIONS.items():
+        for key in body['ros__parameters']:
+            assert not key.startswith(('max_', 'cruise_')), (section, key)
 
 
 def test_every_value_differs_from_the_schema_and_gives_its_reason():
     for section, body in SECTIONS.items():
-        schema = graph.node(section.rsplit('/', 1)[-1]).schema
+        known = params_of(section)
         for key, value in body['ros__parameters'].items():
-            default = schema.by_name[key].default
+            default = known[key].default
             assert value != default, \
                 f'{section}: {key}: {value!r} is the schema default: drop it'
             line = next(line for line in TEXT.splitlines() if line.strip().startswith(f'{key}:'))

@@ -17,8 +17,8 @@ from untimed_paths import cross_track_m, s_curve_points
 
 # fuzzy_steering's defaults, but for the time law's limits (test_fuzzy_steering_paths' own)
 PARAMS = {'goal_tolerance_m': 0.1, 'done_after_s': 2.0, 'progress_timeout_s': 10.0,
-          'min_progress_m': 0.05, 'max_speed_mps': 0.5, 'max_rate_radps': 1.0,
-          'max_accel_mps2': 1.0, 'max_lateral_accel_mps2': 0.5}
+          'min_progress_m': 0.05, 'cruise_speed_mps': 0.5, 'max_speed_mps': 0.5,
+          'max_rate_radps': 1.0, 'max_accel_mps2': 1.0, 'max_lateral_accel_mps2': 0.5}
 LIMITS = SpeedLimits(0.5, 1.0, 0.5, 1.0)
 
 
@@ -192,6 +192,17 @@ def test_a_lower_speed_limit_retimes_the_rest_of_an_untimed_path():
     # the 1.95 m left at 0.2 m/s take longer than the whole path at 0.5 m/s
     assert f.reference.end_time_s > first.end_time_s
     assert steering.references == [first, f.reference]
+
+
+def test_untimed_paths_are_driven_at_the_cruise_speed_bounded_by_the_limit():
+    xs, ys = straight_points()
+    slow = follower(cruise_speed_mps=0.25)
+    slow.set_untimed_path(xs, ys, (0.0, 0.0, 0.0), 0.0, 0.0)
+    assert slow.reference.v.max() == pytest.approx(0.25)
+    capped = follower(cruise_speed_mps=2.0, max_speed_mps=0.4)
+    capped.set_untimed_path(xs, ys, (0.0, 0.0, 0.0), 0.0, 0.0)
+    assert capped.reference.v.max() == pytest.approx(0.4)
+    assert slow.set_parameters({'cruise_speed_mps': 0.1})      # a time-law parameter: retimes
 
 
 def test_only_the_time_laws_limits_retime_and_only_an_untimed_path():

@@ -36,3 +36,23 @@ def test_play_loops_and_scales_the_rate(tmp_path, probe):
         play.wait(10)
     xs = [m.linear.x for m in cmds]
     assert xs.count(0.0) >= 2  # the first message came again
+
+
+def test_play_refuses_topics_a_live_node_publishes_unless_remapped_or_forced(tmp_path, probe):
+    bag = tmp_path / 'b'
+    write_bag(bag, n=20)
+    live = probe.publisher(Twist, '/cmd_vel')     # a live graph's command publisher
+    play = start_cli('play', bag, '--topics', '/cmd_vel', '--delay', '1.0')
+    assert wait_cli(probe, play) == 2
+    err = play.stderr.read().decode()
+    assert err.startswith('hfuzzy-nav: error: refusing to publish onto a live graph: /cmd_vel '
+                          '(published by /test_probe)'), err
+    assert len(err.splitlines()) == 1
+    cmds = probe.subscribe(Twist, '/replayed')
+    play = start_cli('play', bag, '--topics', '/cmd_vel', '--remap', '/cmd_vel:=/replayed',
+                     '--delay', '1.0')
+    assert wait_cli(probe, play) == 0, play.stderr.read().decode()
+    forced = start_cli('play', bag, '--topics', '/cmd_vel', '--force', '--delay', '1.0')
+    assert wait_cli(probe, forced) == 0
+    assert len(cmds) == 20
+    del live

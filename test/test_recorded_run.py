@@ -127,6 +127,31 @@ def test_recorded_voltages_drive_the_plant_model_along_the_recorded_path(recorde
     assert deviation < 0.2
 
 
+def test_the_bag_says_what_the_run_was_made_of_and_plant_uses_its_robot(recorded):
+    """The provenance is in metadata.yaml and on its topic; `plant --bag` replays
+    with the recorded robot, and notes a --robot that differs from it."""
+    import yaml
+    from hfuzzy_nav.bags.bag import BagReader
+    from hfuzzy_nav.core import provenance
+    from hfuzzy_nav.core.robot import ROBOT_SCHEMA, load_robot_dict
+    bag, _, tmp = recorded
+    reader = BagReader(bag)
+    prov = reader.provenance()
+    assert prov[provenance.CONTROLLER] == 'paper' and prov[provenance.SCENARIO] == 's_curve'
+    robot = provenance.robot_values(prov)
+    assert robot == ROBOT_SCHEMA.check_tree(*load_robot_dict())
+    assert [m.topic for m in reader.messages([provenance.TOPIC])] == [provenance.TOPIC]
+    out = cli('plant', '--bag', bag)
+    assert out.returncode == 0 and f'robot: as recorded in {bag}' in out.stdout, out.stderr
+    other = tmp / 'heavier.yaml'
+    data, _ = load_robot_dict()
+    data['body_mass_kg'] = 150.0
+    other.write_text(yaml.safe_dump(data))
+    out = cli('plant', '--bag', bag, '--robot', other)
+    assert 'recorded with another robot; differing: body_mass_kg 110.0 (bag) vs 150.0' \
+        in out.stdout, out.stdout + out.stderr
+
+
 def test_the_simulated_base_reports_wheel_efforts(recorded):
     """JointState.effort: each wheel's motor torque (N m), as current-measuring drivers give."""
     bag, _, _ = recorded

@@ -210,3 +210,25 @@ def test_odometry_bridges_a_stall_of_any_length(probe, procs, stall_s):
     assert after - before <= 0.02, f'odometry {after:.3f} m off the truth after the stall ' \
                                    f'({before:.3f} m before)'
     assert 'bridged' in odometry.output()
+
+
+def test_a_second_launch_on_the_same_domain_is_refused(probe, tmp_path):
+    """A run's node names already on the domain: the second launch starts
+    nothing and says so in one line, naming the domain."""
+    from ros_harness import start_cli, wait_cli
+    first = start_cli('launch', 's_curve', '--duration', '30', '--log-dir', tmp_path / 'first')
+    try:
+        probe.spin_until(lambda: ('fuzzy_steering', '/') in
+                         probe.node.get_node_names_and_namespaces(), 60.0, 'the first run')
+        second = start_cli('launch', 's_curve', '--duration', '5', '--log-dir',
+                           tmp_path / 'second')
+        assert wait_cli(probe, second, 60.0) == 2
+        err = second.stderr.read().decode().strip().splitlines()
+        domain = os.environ['ROS_DOMAIN_ID']
+        assert len(err) == 1 and err[0].startswith(
+            f'hfuzzy-nav: error: ROS domain {domain} already runs /diff_drive_sim'), err
+        assert '--namespace' in err[0]
+        assert first.poll() is None, 'the first run was disturbed'
+    finally:
+        first.send_signal(signal.SIGINT)
+        first.wait(30)

@@ -12,6 +12,7 @@ schemas ros2msg) the channel metadata offered_qos_profiles is that sequence as
 one string, and a metadata record `rosbag2` holds the same bag metadata under
 `serialized_metadata` (rosbag2_storage_mcap/src/mcap_storage.cpp), written at
 close and by `repair`. Bags in the older string form still read."""
+import os
 import sys
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -252,6 +253,7 @@ class BagWriter:
         self.stream = open(self.file.path, 'wb')
         self.writer = mcap_writer(self.stream, chunk_size, 'hfuzzy_nav')
         self.schemas = {}
+        self.custom_data = {}    # str -> str, into metadata.yaml (e.g. provenance)
         self.closed = False
 
     def add_topic(self, name, msgtype, qos_profiles=(), type_hash=None):
@@ -286,10 +288,15 @@ class BagWriter:
         if self.closed:
             return
         self.closed = True
-        info = bag_metadata([self.file])
-        add_rosbag2_record(self.writer, info)
-        self.writer.finish()
-        self.stream.close()
+        info = bag_metadata([self.file], self.custom_data)
+        try:
+            add_rosbag2_record(self.writer, info)
+            self.writer.finish()
+        finally:
+            try:
+                self.stream.close()
+            except OSError:
+                pass     # the error that matters is the one raised above
         _write_metadata_file(self.dir, info)
 
 
@@ -345,7 +352,11 @@ def add_rosbag2_record(writer, info):
 def _write_metadata_file(bag_dir, info):
     path = Path(bag_dir) / METADATA_FILE
     tmp = path.with_name(METADATA_FILE + '.tmp')
-    tmp.write_text(_dump({'rosbag2_bagfile_information': info}))
+    try:
+        tmp.write_text(_dump({'rosbag2_bagfile_information': info}))
+    except OSError:
+        tmp.unlink(missing_ok=True)
+        raise
     tmp.replace(path)
 
 
@@ -380,11 +391,12 @@ class BagReader:
             if not meta.is_file():
                 raise BagError(f'{path}: incomplete bag (no {METADATA_FILE}); '
                                f'run `hfuzzy-nav bag repair {path}`')
-            names, meta_qos = _read_metadata(meta)
+            names, meta_qos, custom = _read_metadata(meta)
             files = [path / p for p in names]
         else:
-            files, meta_qos = [path], {}
+            files, meta_qos, custom = [path], {}, {}
         self.path, self.files = path, files
+        self.custom_data = custom   # metadata.yaml's custom_data (str -> str)
         self.topics = {}      # name -> (msgtype, qos string)
         self.qos = {}         # name -> [QoS profile dicts]
         self.damaged = []     # (file, offset, reason)
@@ -422,6 +434,19 @@ class BagReader:
         wanted = set(topics) if topics else None
         return (m for m in self._messages if wanted is None or m.topic in wanted)
 
+    def provenance(self):
+        """What the run was made of (core/provenance.py): metadata.yaml's
+        custom_data, else the message on its topic (a repaired bag); {} if none."""
+        from hfuzzy_nav.core import provenance
+        if any(k.startswith('hfuzzy_nav.') for k in self.custom_data):
+            return dict(self.custom_data)
+        for m in self.messages([provenance.TOPIC]):
+            try:
+                return provenance.parse(decode(m).data)
+            except (BagError, ValueError):
+                return {}
+        return {}
+
     def counts(self):
         out = {}
         for m in self._messages:
@@ -446,7 +471,9 @@ def _read_metadata(meta):
         path = meta.parent / name
         if Path(name).name != name or name in ('.', '..') or not path.is_file():
             raise BagError(f'{meta}: relative_file_paths names {name!r}, not a file of the bag')
-    return files, _metadata_qos(info)
+    custom = info.get('custom_data')
+    custom = {str(k): str(v) for k, v in custom.items()} if isinstance(custom, dict) else {}
+    return files, _metadata_qos(info), custom
 
 
 def _metadata_qos(info):
@@ -487,16 +514,22 @@ def decode(message):
                        f'{message.msgtype} ({type(exc).__name__})') from None
 
 
-def repair(bag, warn=lambda line: None):
+def repair(bag, out=None, warn=lambda line: None):
     """Rewrite a bag from what its MCAP file still holds (every chunk whose CRC
-    holds, those after a damaged one too); returns (path, counts). `warn` gets
-    a line for each damaged part skipped."""
+    holds, those after a damaged one too); returns (bag directory written,
+    counts, whether anything was written). Nothing is ever deleted or emptied:
+    the new file is written beside under a temporary name and only then takes
+    the MCAP's name, the original kept as <name>.damaged.mcap; with `out`
+    (a directory, for a full or read-only filesystem) the repaired bag is
+    written to out/<bag name>/ and the bag is left as it is. A bag that is whole
+    already is left alone (so a second repair changes nothing). `warn` gets a
+    line for each damaged part skipped."""
     path = Path(bag)
     if not path.exists():
         raise BagError(f'{path}: no such bag')
     bag_dir = path if path.is_dir() else path.parent
     files = sorted(bag_dir.glob('*.mcap')) if path.is_dir() else [path]
-    files = [f for f in files if not f.name.endswith('.damaged.mcap')]
+    files = [f for f in files if '.damaged' not in f.name]
     if not files:
         raise BagError(f'{bag_dir}: no .mcap file to repair')
     src = files[0]
@@ -507,49 +540,91 @@ def repair(bag, warn=lambda line: None):
     schemas, channels, messages = found.schemas, found.channels, found.messages
     if not channels:
         raise BagError(f'{src}: no MCAP channels could be read: nothing to repair')
-    damaged = src.with_name(src.stem + '.damaged.mcap')
-    src.replace(damaged)
-    out = BagFile(src)
+    if out is None and path.is_dir() and found.has_footer and not found.damaged:
+        try:
+            BagReader(bag_dir)
+            return bag_dir, BagReader(bag_dir).counts(), False    # whole: nothing to do
+        except BagError:
+            pass
+    dest = Path(out) / bag_dir.name if out is not None else bag_dir
+    if out is not None:
+        if dest.exists() and any(dest.iterdir()):
+            raise BagError(f'{dest}: already exists and is not empty')
+        try:
+            dest.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise BagError(f'{dest}: cannot be created: {exc.strerror}') from None
+    final = dest / src.name
+    partial = dest / (src.name + '.repairing')
+    result = BagFile(final)
     notes = []
-    with open(src, 'wb') as fh:
-        writer = mcap_writer(fh, 1024 * 1024, 'hfuzzy_nav repair')
-        schema_ids = {sid: writer.register_schema(s.name, s.encoding, s.data)
-                      for sid, s in schemas.items()}
-        topic_of = {}
-        for cid, ch in channels.items():
-            # The channel metadata as rosbag2 Jazzy writes it: QoS as words (an
-            # older bag's integers converted), and both keys present.
-            try:
-                qos = qos_profiles(ch.metadata.get('offered_qos_profiles', ''))
-            except BagError as exc:
-                qos = []
-                notes.append(f'{src}: {ch.topic}: {exc}; written as none')
-            metadata = dict(ch.metadata, offered_qos_profiles=qos_yaml(qos),
-                            topic_type_hash=ch.metadata.get('topic_type_hash', ''))
-            new_id = writer.register_channel(ch.topic, ch.message_encoding,
-                                             schema_ids.get(ch.schema_id, 0), metadata)
-            name = schemas[ch.schema_id].name if ch.schema_id in schemas else ''
-            info = TopicInfo(ch.topic, name, metadata['offered_qos_profiles'],
-                             metadata['topic_type_hash'], channel_id=new_id)
-            out.topics[ch.topic] = info
-            topic_of[cid] = info
-        for m in sorted(messages, key=lambda m: m.log_time):
-            info = topic_of.get(m.channel_id)
-            if info is None:
-                continue
-            writer.add_message(info.channel_id, log_time=m.log_time, data=m.data,
-                               publish_time=m.publish_time, sequence=m.sequence)
-            out.seen(info, m.log_time)
-        info = bag_metadata([out])
-        add_rosbag2_record(writer, info)
-        writer.finish()
-    _write_metadata_file(bag_dir, info)
-    damaged.unlink()
+    swapped = False
+    try:
+        with open(partial, 'wb') as fh:
+            writer = mcap_writer(fh, 1024 * 1024, 'hfuzzy_nav repair')
+            info = _rewrite(writer, schemas, channels, messages, result, src, notes)
+            writer.finish()
+            fh.flush()
+            os.fsync(fh.fileno())
+        if out is None:
+            src.replace(_free_name(src.with_name(src.stem + '.damaged.mcap')))
+        partial.replace(final)
+        swapped = True
+        _write_metadata_file(dest, info)
+    except OSError as exc:
+        partial.unlink(missing_ok=True)   # only our own unfinished copy
+        where = (f'{final.name} is repaired, metadata.yaml not written: repair again' if swapped
+                 else 'the bag is as it was')
+        raise BagError(f'{dest}: cannot write the repaired bag: {exc.strerror} ({where}); '
+                       'give --out DIR on another filesystem') from None
     for offset, reason in found.damaged:
         warn(f'{src}: skipped at byte {offset}: {reason}')
     for note in notes:
         warn(note)
-    return bag_dir, {t.name: t.count for t in out.topics.values()}
+    return dest, {t.name: t.count for t in result.topics.values()}, True
+
+
+def _free_name(path):
+    """path, or path with .1, .2 ... before its suffixes when it exists."""
+    candidate, k = path, 0
+    while candidate.exists():
+        k += 1
+        candidate = path.with_name(path.name.replace('.damaged.mcap', f'.damaged.{k}.mcap'))
+    return candidate
+
+
+def _rewrite(writer, schemas, channels, messages, out, src, notes):
+    """The scanned records into a new MCAP writer; returns the bag's metadata."""
+    schema_ids = {sid: writer.register_schema(s.name, s.encoding, s.data)
+                  for sid, s in schemas.items()}
+    topic_of = {}
+    for cid, ch in channels.items():
+        # The channel metadata as rosbag2 Jazzy writes it: QoS as words (an
+        # older bag's integers converted), and both keys present.
+        try:
+            qos = qos_profiles(ch.metadata.get('offered_qos_profiles', ''))
+        except BagError as exc:
+            qos = []
+            notes.append(f'{src}: {ch.topic}: {exc}; written as none')
+        metadata = dict(ch.metadata, offered_qos_profiles=qos_yaml(qos),
+                        topic_type_hash=ch.metadata.get('topic_type_hash', ''))
+        new_id = writer.register_channel(ch.topic, ch.message_encoding,
+                                         schema_ids.get(ch.schema_id, 0), metadata)
+        name = schemas[ch.schema_id].name if ch.schema_id in schemas else ''
+        info = TopicInfo(ch.topic, name, metadata['offered_qos_profiles'],
+                         metadata['topic_type_hash'], channel_id=new_id)
+        out.topics[ch.topic] = info
+        topic_of[cid] = info
+    for m in sorted(messages, key=lambda m: m.log_time):
+        info = topic_of.get(m.channel_id)
+        if info is None:
+            continue
+        writer.add_message(info.channel_id, log_time=m.log_time, data=m.data,
+                           publish_time=m.publish_time, sequence=m.sequence)
+        out.seen(info, m.log_time)
+    info = bag_metadata([out])
+    add_rosbag2_record(writer, info)
+    return info
 
 
 def warn_stderr(line):
@@ -566,9 +641,14 @@ def print_info(bag):
         print(f'  {topic:<32} {counts.get(topic, 0):8d}  {msgtype}')
 
 
-def print_repair(bag):
+def print_repair(bag, out=None):
     """`hfuzzy-nav bag repair`: rewrite a damaged bag, print what it kept."""
-    path, counts = repair(bag, warn=print)
-    print(f'repaired {path}: {sum(counts.values())} messages')
+    path, counts, written = repair(bag, out, warn=print)
+    if not written:
+        print(f'{path}: whole already: nothing to repair')
+        return
+    kept = sorted(Path(bag).glob('*.damaged*.mcap')) if out is None and Path(bag).is_dir() else []
+    print(f'repaired {path}: {sum(counts.values())} messages'
+          + (f' (the original kept as {kept[-1].name})' if kept else ''))
     for topic, n in sorted(counts.items()):
         print(f'  {topic:<32} {n:8d}')

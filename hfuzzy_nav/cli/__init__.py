@@ -5,6 +5,7 @@ add_arguments(parser) and run(args), which imports what the command needs
 fast. `bench` has one module per benchmark in cli/bench/, the same way.
 Help texts are written once: see cli/options.py."""
 import argparse
+import os
 import sys
 
 from hfuzzy_nav.cli import (analyze, bag, bench, excite, identify, launch, options, params, plant,
@@ -12,6 +13,7 @@ from hfuzzy_nav.cli import (analyze, bag, bench, excite, identify, launch, optio
 from hfuzzy_nav.core.errors import HfuzzyError
 
 PROG = 'hfuzzy-nav'
+DDS_VERBS = ('launch', 'play', 'excite', 'bench')   # those that may join a ROS domain
 VERBS = {   # in the order of the help
     'sim': sim,
     'plant': plant,
@@ -38,6 +40,12 @@ def build_parser():
 
 def main(argv=None):
     args = build_parser().parse_args(argv)
+    if args.command in DDS_VERBS:
+        from hfuzzy_nav.ros.graph import domain_id_problem
+        problem = domain_id_problem(os.environ)
+        if problem:
+            print(f'{PROG}: error: {problem}', file=sys.stderr)
+            return 2
     try:
         return VERBS[args.command].run(args)
     except HfuzzyError as exc:

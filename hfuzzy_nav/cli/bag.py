@@ -13,10 +13,16 @@ def add_arguments(parser):
     sub = parser.add_subparsers(dest='bag_command', metavar='ACTION')
     sub.required = True
     for name, (text, _) in ACTIONS.items():
-        sub.add_parser(name, help=text, formatter_class=options.HelpFormatter).add_argument('bag')
+        action = sub.add_parser(name, help=text, formatter_class=options.HelpFormatter)
+        action.add_argument('bag')
+        if name == 'repair':
+            action.add_argument('--out', metavar='DIR', help='write the repaired bag to DIR/<bag '
+                                'name>/ and leave the bag as it is (for a full or read-only '
+                                'filesystem)')
 
 
 def run(args):
     from hfuzzy_nav.bags import bag
-    getattr(bag, ACTIONS[args.bag_command][1])(args.bag)
+    extra = {'out': args.out} if args.bag_command == 'repair' else {}
+    getattr(bag, ACTIONS[args.bag_command][1])(args.bag, **extra)
     return 0

@@ -13,11 +13,13 @@ def add_arguments(parser):
     parser.add_argument('--clock', action='store_true', help='publish /clock from the bag time')
     parser.add_argument('--delay', type=float, default=1.0,
                         help='seconds to wait for subscribers first')
+    parser.add_argument('--force', action='store_true',
+                        help='publish even on topics that live nodes already publish')
     options.add_strict(parser)
 
 
 def run(args):
     from hfuzzy_nav.ros.player import play
     play(args.bag, rate=args.rate, topics=args.topics, remaps=args.remap, loop=args.loop,
-         publish_clock=args.clock, delay_s=args.delay, strict=args.strict)
+         publish_clock=args.clock, delay_s=args.delay, strict=args.strict, force=args.force)
     return 0

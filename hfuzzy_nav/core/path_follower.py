@@ -26,7 +26,8 @@ PATIENCE_EXCEEDED = 'PATIENCE_EXCEEDED'
 FAILED_TO_MAKE_PROGRESS = 'FAILED_TO_MAKE_PROGRESS'
 
 END_PARAMETERS = ('goal_tolerance_m', 'done_after_s', 'progress_timeout_s', 'min_progress_m')
-TIME_LAW_PARAMETERS = ('max_speed_mps', 'max_rate_radps', 'max_accel_mps2', 'max_lateral_accel_mps2')
+TIME_LAW_PARAMETERS = ('cruise_speed_mps', 'max_speed_mps', 'max_rate_radps', 'max_accel_mps2',
+                       'max_lateral_accel_mps2')
 PARAMETERS = END_PARAMETERS + TIME_LAW_PARAMETERS
 
 
@@ -165,7 +166,8 @@ class PathFollower:
         if robot_pose is None or time_s is None:
             raise ValueError('an untimed path starts at the robot: no odometry yet')
         p = self.parameters
-        limits = SpeedLimits(p['max_speed_mps'], p['max_accel_mps2'], p['max_lateral_accel_mps2'],
+        cruise = min(p['cruise_speed_mps'], p['max_speed_mps'])   # bounded by the limit
+        limits = SpeedLimits(cruise, p['max_accel_mps2'], p['max_lateral_accel_mps2'],
                              p['max_rate_radps'])
         return timed_reference(xs_m, ys_m, limits, robot_pose[:2], max(0.0, robot_speed_mps))
 

@@ -21,6 +21,9 @@ from hfuzzy_nav.ros.graph import OVERLOAD_RATIO, PARENT_PID_ENV
 
 RECORD_BEFORE_START = ('joint_states', 'ground_truth/odom', 'odom', 'cmd_vel', 'wheel_voltages')
 STARTUP_TIMEOUT_S = 60.0
+# Before it starts anything, the launcher looks this long for nodes of the same
+# names on its domain (another run): discovery on one machine takes 0.1-0.3 s.
+CLASH_CHECK_S = 0.6
 STOP_TIMEOUT_S = 5.0
 
 
@@ -156,6 +159,22 @@ class Launch:
         self.procs.append(proc)
         return proc
 
+    def refuse_a_clash(self, monitor, launched):
+        """An HfuzzyError if nodes of the names this run would start already run
+        on the domain: two graphs on one domain talk to each other silently."""
+        ours = {f"{n.namespace.rstrip('/')}/{n.name}" for n in launched}
+        end = time.monotonic() + CLASH_CHECK_S
+        while time.monotonic() < end:
+            present = {f"{ns.rstrip('/')}/{name}"
+                       for name, ns in monitor.get_node_names_and_namespaces()}
+            clash = sorted(ours & present)
+            if clash:
+                domain = os.environ.get('ROS_DOMAIN_ID') or '0'
+                raise HfuzzyError(f'ROS domain {domain} already runs {", ".join(clash)}: another '
+                                  'graph? Set ROS_DOMAIN_ID to a free domain, or give this run '
+                                  '--namespace')
+            time.sleep(0.05)
+
     def check_alive(self):
         for p in self.procs:
             code = p.died()
@@ -181,6 +200,7 @@ class Launch:
         spinner = threading.Thread(target=executor.spin, daemon=True)
         spinner.start()
         try:
+            self.refuse_a_clash(monitor, phases['graph'] + phases['recorder'] + phases['path'])
             for n in phases['graph'] + phases['recorder']:
                 self.start(n, run_params)
             self.progress(f'started {", ".join(f"{p.name} (pid {p.pid})" for p in self.procs)}')

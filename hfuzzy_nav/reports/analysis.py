@@ -19,6 +19,7 @@ class RunData:
     odom: np.ndarray               # the dead-reckoned estimate, same columns (may be empty)
     cmd: np.ndarray                # t, v, w of cmd_vel
     volts: np.ndarray              # t, left_V, right_V
+    provenance: dict = None        # what the run was made of (core/provenance.py), {} if unknown
 
 
 def _odometry_rows(reader, topic):
@@ -86,7 +87,7 @@ def load_run(bag, strict=False):
     volts = np.array(volt_rows).reshape(-1, 3)
     cmd[:, 0] -= start
     volts[:, 0] -= start
-    return RunData(reference, start, truth, truth_topic, odom, cmd, volts)
+    return RunData(reference, start, truth, truth_topic, odom, cmd, volts, reader.provenance())
 
 
 def analyze(bag, end_s=None, strict=False):
@@ -109,8 +110,13 @@ def analyze_command(bag, json_path=None, plots_dir=None, strict=False):
     """`hfuzzy-nav analyze`: print the metrics, write JSON and the plots."""
     from hfuzzy_nav.core.metrics import format_table
     from hfuzzy_nav.reports.result_files import write_json
+    from hfuzzy_nav.core import provenance
     metrics, run = analyze(bag, strict=strict)
     print(format_table(metrics, f'{bag}: {run.truth_topic} against the reference path'))
+    made = run.provenance or {}
+    if provenance.CONTROLLER in made:
+        print(f"recorded with controller {made[provenance.CONTROLLER]} on scenario "
+              f"{made.get(provenance.SCENARIO, '?')}")
     if json_path:
         write_json(json_path, dict(metrics, bag=str(bag), truth_topic=run.truth_topic))
         print(f'metrics: {json_path}')

@@ -17,7 +17,7 @@ from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from hfuzzy_nav.core.config import load_yaml
 from hfuzzy_nav.core.errors import ConfigError
 from hfuzzy_nav.core.input_sources import SourceLock
-from hfuzzy_nav.ros.graph import PARENT_PID_ENV
+from hfuzzy_nav.ros.graph import PARENT_PID_ENV, domain_id_problem
 from hfuzzy_nav.ros.parameters import StartupError, declare, refuse_unknown_overrides
 from hfuzzy_nav.ros.qos import CONTROL_QOS
 
@@ -274,6 +274,10 @@ def run(node_class, args=None):
             load_yaml(path)   # rcl would print its own multi-line parse errors
     except ConfigError as exc:
         print(f'[{name}] error: {exc}', file=sys.stderr)
+        return 2
+    problem = domain_id_problem(os.environ)
+    if problem:
+        print(f'[{name}] error: {problem}', file=sys.stderr)
         return 2
     stop_signals = _catch_stop_signals()
     try:

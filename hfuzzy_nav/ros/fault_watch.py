@@ -19,7 +19,7 @@ from hfuzzy_nav.ros.qos import CONTROL_QOS, LATCHED_QOS
 
 MARK = 'fault_injection'
 ODOM_TRUTH_M = 0.5        # odometry further than this from the ground truth is wrong
-LIMITS = {p.name: p.default for p in graph.COMMAND_LIMITS}
+LIMITS = graph.SCENARIO_LIMITS['velocity_controller']   # what the campaign's runs get
 ZERO_HOLD_S = 0.2         # 0 V must hold this long to count as stopped
 
 
@@ -41,14 +41,7 @@ class Watch(GuardedNode):
         sub(Float64MultiArray, 'wheel_voltages', self.on_commanded, CONTROL_QOS)
         sub(Twist, 'cmd_vel', self.on_cmd, CONTROL_QOS)
         sub(Odometry, 'odom', self.on_odom, CONTROL_QOS)
-        pub = self.create_publisher
-        self.pubs = {'cmd_vel': pub(Twist, 'cmd_vel', CONTROL_QOS),
-                     'joint_states': pub(JointState, 'joint_states', CONTROL_QOS),
-                     'wheel_voltages': pub(Float64MultiArray, 'wheel_voltages', CONTROL_QOS),
-                     'odom': pub(Odometry, 'odom', CONTROL_QOS),
-                     'pose_correction': pub(PoseWithCovarianceStamped, 'pose_correction',
-                                            CONTROL_QOS),
-                     'reference_path': pub(PathMsg, 'reference_path', LATCHED_QOS)}
+        self.pubs = {}     # created with the first injection: until then, no second publisher
         self.last_joints = None
         self.create_subscription(JointState, 'joint_states', self.on_joints, CONTROL_QOS)
         self.create_timer(0.05, self.inject)
@@ -103,6 +96,15 @@ class Watch(GuardedNode):
         """One round of hostile messages on every input (20 Hz while injecting)."""
         if not self.injecting or self.last_joints is None:
             return
+        if not self.pubs:
+            pub = self.create_publisher
+            self.pubs = {'cmd_vel': pub(Twist, 'cmd_vel', CONTROL_QOS),
+                         'joint_states': pub(JointState, 'joint_states', CONTROL_QOS),
+                         'wheel_voltages': pub(Float64MultiArray, 'wheel_voltages', CONTROL_QOS),
+                         'odom': pub(Odometry, 'odom', CONTROL_QOS),
+                         'pose_correction': pub(PoseWithCovarianceStamped, 'pose_correction',
+                                                CONTROL_QOS),
+                         'reference_path': pub(PathMsg, 'reference_path', LATCHED_QOS)}
         k = self.injected = self.injected + 1
         real = self.last_joints
         cmd = Twist()

@@ -18,6 +18,9 @@ from hfuzzy_nav.ros.transforms import TransformMissing
 FEEDBACK_PERIOD_S = 0.1
 ODOMETRY_WAIT_S = 2.0    # a goal sent before the first odometry (right after activation) waits this long
 ODOMETRY_STALE_S = 1.0   # odometry silent this long (wall clock) during a goal: it fails
+# How long a finished goal (with its path) is kept for a client to fetch its result:
+# rclpy's default, 900 s, lets a storm of goals pile up their paths in memory.
+RESULT_RETENTION_S = 10.0
 
 
 def key(handle):
@@ -37,11 +40,21 @@ class FollowPathServer:
         self.running = {}      # goal id -> Goal (handles are not hashable)
         self.odometry_waiters = []
         self.server = ActionServer(node, FollowPath, 'follow_path', execute_callback=self.execute,
-                                   goal_callback=lambda _request: GoalResponse.ACCEPT,
+                                   goal_callback=self.on_goal,
                                    handle_accepted_callback=self.accepted,
-                                   cancel_callback=lambda _handle: CancelResponse.ACCEPT)
+                                   cancel_callback=lambda _handle: CancelResponse.ACCEPT,
+                                   result_timeout=RESULT_RETENTION_S)
         node.create_timer(FEEDBACK_PERIOD_S, self.on_timer,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def on_goal(self, request):
+        poses, limit = len(request.path.poses), self.node.p['max_path_poses']
+        if poses > limit:
+            self.node.get_logger().error(f'follow_path: goal rejected: {poses} poses, more than '
+                                         f'max_path_poses {limit}', throttle_duration_sec=1.0)
+            self.node.drop('follow_path', f'{poses} poses: over max_path_poses')
+            return GoalResponse.REJECT
+        return GoalResponse.ACCEPT
 
     def accepted(self, handle):
         for other in [g.handle for g in self.running.values()]:   # preemption: the newest wins

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 
 from hfuzzy_nav.core.config import config_dir
+from hfuzzy_nav.core.provenance import TOPIC as provenance_topic
 from hfuzzy_nav.core.errors import ConfigError
 from hfuzzy_nav.core.schema import Param, Schema, flatten, name_matches, nearest
 
@@ -31,13 +32,16 @@ MAX_WHEEL_SPEED = Param('max_wheel_speed_radps', 'double', 'rad/s', 'encoder rea
                         'faster wheel are dropped as glitches', default=200.0, low=1.0, high=1e4)
 COMMAND_LIMITS = (
     Param('max_speed_mps', 'double', 'm/s', 'commands asking for a faster |v| are dropped',
-          default=3.0, low=0.01, high=20.0),
+          default=1.0, low=0.01, high=20.0),
     Param('max_rate_radps', 'double', 'rad/s', 'commands asking for a faster |w| are dropped',
-          default=6.0, low=0.01, high=50.0),
+          default=3.0, low=0.01, high=50.0),
 )
 STEERING_LIMITS = (
     Param('max_speed_mps', 'double', 'm/s', 'limit on |v| of every command sent (feed-forward '
-          'included); the cruise speed of untimed paths', default=0.5, low=0.01, high=20.0),
+          'included)', default=0.5, low=0.01, high=20.0),
+    Param('cruise_speed_mps', 'double', 'm/s', 'the speed untimed paths are driven at (as '
+          "Regulated Pure Pursuit's desired_linear_vel), at most max_speed_mps", default=0.3,
+          low=0.01, high=20.0),
     Param('max_rate_radps', 'double', 'rad/s', 'limit on |w| of every command sent',
           default=2.0, low=0.01, high=50.0),
     Param('max_accel_mps2', 'double', 'm/s^2', 'limit on |dv/dt| of every command sent; the '
@@ -51,6 +55,14 @@ STEERING_LIMITS = (
 MANAGED = Param('managed', 'bool', '', 'a lifecycle node that waits for configure and activate '
                 '(Nav2 lifecycle manager); false: it activates itself', default=False,
                 read_only=True)
+# The paper's steering sends its commands unlimited, and the simulated scenario
+# runs reproduce it: both launchers give the nodes of a scenario run these. The
+# schema's defaults (and so the shipped params file) are a cautious robot's.
+SCENARIO_LIMITS = {
+    'fuzzy_steering': {'max_speed_mps': 3.0, 'max_rate_radps': 6.0, 'max_accel_mps2': 1000.0,
+                       'max_angular_accel_radps2': 10000.0},
+    'velocity_controller': {'max_speed_mps': 3.0, 'max_rate_radps': 6.0},
+}
 MAX_PATH_POSES = 100_000    # the most poses a reference path or follow_path goal may have
 SHARED_INPUTS = Param('shared_inputs', 'string_array', '', 'input topics (as the node names '
                       'them) that may have several publishers; on any other, a second publisher '
@@ -59,6 +71,22 @@ SHARED_INPUTS = Param('shared_inputs', 'string_array', '', 'input topics (as the
 CMD_VEL_STAMPED = Param('cmd_vel_stamped', 'bool', '', 'cmd_vel is geometry_msgs/TwistStamped '
                         '(Jazzy diff_drive_controller) instead of Twist', default=False,
                         read_only=True)
+
+
+MAX_DOMAIN_ID = 232   # the highest domain whose ports Fast DDS can compute (rmw's limit)
+
+
+def domain_id_problem(environ):
+    """Why ROS_DOMAIN_ID in environ cannot be used (one line), or None: unset or
+    empty is domain 0; otherwise an integer 0..232. rcl itself reads `-1` as
+    domain 0 and prints a traceback for `abc`."""
+    value = environ.get('ROS_DOMAIN_ID', '').strip()
+    if value == '':
+        return None
+    if not value.isdigit() or int(value) > MAX_DOMAIN_ID:
+        return (f'ROS_DOMAIN_ID={environ["ROS_DOMAIN_ID"]!r}: must be an integer from 0 to '
+                f'{MAX_DOMAIN_ID}')
+    return None
 
 
 def preset_names():
@@ -240,6 +268,10 @@ NODES = (
                         'can lose', default=0.5, low=0.05, high=10.0, read_only=True),
                   Param('queue_depth', 'integer', '', 'subscription history depth: absorbs bursts',
                         default=1000, low=1, high=100000, read_only=True),
+                  Param('provenance', 'string', '', 'JSON object of strings: what the run is made '
+                        'of (the launchers give hfuzzy_nav.robot, .controller, .scenario), kept '
+                        "in the bag's custom_data and on the topic " + provenance_topic,
+                        default='', read_only=True),
               ])),
     NodeEntry('excitation', 'hfuzzy_nav.ros.excitation',
               'a bounded voltage profile for identification: joint_states in; wheel_voltages out',
@@ -356,11 +388,12 @@ def plan(args, scenario):
                                **ROBOT_SCHEMA.check_flat(flatten(scenario.plant_overrides),
                                                          f'{scenario.source}: plant')),
         'odometry': dict(pose),
-        'velocity_controller': {},
-        'fuzzy_steering': {'mode': scenario.mode},
+        'velocity_controller': dict(SCENARIO_LIMITS['velocity_controller']),
+        'fuzzy_steering': dict(SCENARIO_LIMITS['fuzzy_steering'], mode=scenario.mode),
         'path_publisher': {'scenario': str(Path(scenario.source).resolve()),
                            'min_subscribers': int(args.min_subscribers)},
-        'recorder': {'output': str(Path(args.record).resolve()) if args.record else ''},
+        'recorder': {'output': str(Path(args.record).resolve()) if args.record else '',
+                     'provenance': provenance(args, scenario) if args.record else ''},
     }
     robot = {}
     if args.robot_file:   # every robot key its nodes read, from that file (checked whole)
@@ -383,6 +416,17 @@ def plan(args, scenario):
         out.append(LaunchedNode(entry.name, entry.module, entry.executable, ns, (params_file,),
                                 parameters, remaps, phase))
     return out
+
+
+def provenance(args, scenario):
+    """The recorder's provenance of a scenario run: the controller, the scenario,
+    and the plant's robot (its file with the scenario's plant overrides), as JSON."""
+    from hfuzzy_nav.core import provenance as prov
+    from hfuzzy_nav.core.robot import ROBOT_SCHEMA, load_robot_dict
+    data, source = load_robot_dict(args.robot_file or None, scenario.plant_overrides or None,
+                                   f'{scenario.source}: plant')
+    return prov.make(args.controller, Path(scenario.source).stem,
+                     ROBOT_SCHEMA.check_tree(data, source))
 
 
 @dataclass(frozen=True)

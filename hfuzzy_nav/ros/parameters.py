@@ -5,6 +5,7 @@ import sys
 
 from rcl_interfaces.msg import (FloatingPointRange, IntegerRange, ParameterDescriptor,
                                 SetParametersResult)
+from rclpy.parameter import Parameter
 
 from hfuzzy_nav.core.errors import ConfigError, HfuzzyError
 from hfuzzy_nav.core.schema import FROM_FILE, name_matches, nearest
@@ -36,6 +37,10 @@ def descriptor(param):
     return d
 
 
+ARRAY_TYPES = {'string_array': Parameter.Type.STRING_ARRAY,
+               'double_array': Parameter.Type.DOUBLE_ARRAY}
+
+
 def declare(node, params, values=None):
     """Declare each (Param, name) pair, or Param, with its default (`values[name]`
     when a file gives it, else the schema's); return {name: checked value}. A bad
@@ -49,13 +54,19 @@ def declare(node, params, values=None):
             raise StartupError(f'parameter {name}: no value (the file that should give it lacks it)')
         try:
             default = param.check(default, 'default', name)
-            declared = node.declare_parameter(name, default, descriptor(param))
+            if isinstance(default, list) and not default:
+                # rclpy takes an empty list for a byte array: declared by its type
+                # instead, and unset (None) means the empty default.
+                declared = node.declare_parameter(name, ARRAY_TYPES[param.kind], descriptor(param))
+            else:
+                declared = node.declare_parameter(name, default, descriptor(param))
         except ConfigError as exc:
             raise StartupError(f'parameter {name}: {exc.reason}') from None
         except Exception as exc:  # rclpy raises several types for type and range errors
             raise StartupError(f'parameter {name}: {_reason(exc)}') from None
         try:
-            out[name] = param.check(declared.value, 'parameter', name)
+            value = default if declared.value is None else declared.value
+            out[name] = param.check(value, 'parameter', name)
         except ConfigError as exc:
             raise StartupError(f'parameter {name}: {exc.reason}') from None
     return out

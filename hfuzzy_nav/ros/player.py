@@ -16,6 +16,7 @@ from hfuzzy_nav.ros.qos import CLOCK_QOS
 from hfuzzy_nav.ros.bag_qos import dict_to_profile
 
 CLOCK_PERIOD_S = 0.01
+LIVE_CHECK_S = 0.6     # discovery of the live publishers on one machine takes 0.1-0.3 s
 
 
 def parse_remaps(remaps):
@@ -59,6 +60,20 @@ class Player(Node):
             self.pubs[topic] = self.create_publisher(cls, self.remaps.get(topic, topic), qos)
         self.clock_pub = self.create_publisher(ClockMsg, '/clock', CLOCK_QOS) if publish_clock else None
 
+    def live_publishers(self):
+        """{topic: [node names]} of the topics this player would publish on that
+        other nodes publish already (a live graph: its robot would be driven)."""
+        me = self.get_fully_qualified_name()
+        out = {}
+        pubs = list(self.pubs.values()) + ([self.clock_pub] if self.clock_pub else [])
+        for pub in pubs:
+            others = [f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+                      for i in self.get_publishers_info_by_topic(pub.topic_name)]
+            others = [n for n in others if n != me]
+            if others:
+                out[pub.topic_name] = sorted(set(others))
+        return out
+
     def play_once(self, executor, delay_s=1.0):
         """Publish everything once; returns the number of messages sent."""
         messages = self.reader.messages(self.topics)
@@ -88,8 +103,10 @@ class Player(Node):
 
 
 def play(bag, rate=1.0, topics=None, remaps=None, loop=False, publish_clock=False, delay_s=1.0,
-         strict=False):
-    """`hfuzzy-nav play`: publish the bag once (or until Ctrl-C with `loop`)."""
+         strict=False, force=False):
+    """`hfuzzy-nav play`: publish the bag once (or until Ctrl-C with `loop`).
+    It refuses (before the first message) to publish on topics that live nodes
+    publish already, unless `force`."""
     remaps = parse_remaps(remaps)
     if not 0.01 <= rate <= 100.0:
         raise HfuzzyError(f'--rate: must be in [0.01, 100], got {rate}')
@@ -103,6 +120,16 @@ def play(bag, rate=1.0, topics=None, remaps=None, loop=False, publish_clock=Fals
         player = Player(bag, context, rate=rate, topics=topics, remaps=remaps,
                         publish_clock=publish_clock, strict=strict)
         executor.add_node(player)
+        end = time.monotonic() + max(delay_s, LIVE_CHECK_S)   # discovery, then a look
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.01)
+        live = {} if force else player.live_publishers()
+        if live:
+            raise HfuzzyError('refusing to publish onto a live graph: '
+                              + '; '.join(f'{t} (published by {", ".join(n)})'
+                                          for t, n in sorted(live.items()))
+                              + '. Remap them (--remap FROM:=TO), pick --topics, or --force')
+        delay_s = 0.0
         loops = 0
         while True:
             n = player.play_once(executor, delay_s=delay_s if loops == 0 else 0.0)

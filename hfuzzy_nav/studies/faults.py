@@ -141,15 +141,43 @@ def launcher_fault(sig, log_dir):
         observer.close()
 
 
+# The hostile inputs come from a second publisher (the observer) on each topic:
+# these runs declare those topics shared, so that what they test is what the
+# nodes do with bad values (a second publisher on its own stops the robot, the
+# campaign's `twin` case).
+SHARED_FOR_INJECTION = {
+    'velocity_controller': ['cmd_vel', 'joint_states'],
+    'odometry': ['joint_states'],
+    'fuzzy_steering': ['odom', 'cmd_vel_in'],
+    'diff_drive_sim': ['wheel_voltages'],
+}
+
+
+def shared_inputs_params_file(path):
+    """The default params file with SHARED_FOR_INJECTION added; returns path."""
+    import yaml
+    from hfuzzy_nav.core.config import load_yaml
+    from hfuzzy_nav.ros import graph
+    data = load_yaml(graph.default_params_file()) or {}
+    for name, topics in SHARED_FOR_INJECTION.items():
+        data.setdefault(f'/**/{name}', {'ros__parameters': {}})['ros__parameters'][
+            'shared_inputs'] = topics
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    Path(path).write_text(yaml.safe_dump(data))
+    return path
+
+
 def topic_faults(log_dir, duration_s=12.0):
     """The S-curve with and without hostile inputs; returns a row with both errors."""
     from hfuzzy_nav.launching.launcher import Launch
+    params = shared_inputs_params_file(Path(log_dir) / 'shared_inputs.params.yaml')
     results = {}
     for injecting in (False, True):
         observer = Observer()
         try:
             observer.watch.injecting = injecting
             launch = Launch('s_curve', duration_s=duration_s, progress=lambda m: None,
+                            params_file=params,
                             log_dir=Path(log_dir) / ('faults' if injecting else 'clean'))
             result = launch.run()
             results[injecting] = (result['metrics'], dict(observer.watch.bad),
