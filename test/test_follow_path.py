@@ -16,7 +16,7 @@ from untimed_paths import cross_track_m, s_curve_points, untimed_path
 
 FollowPath = pytest.importorskip('nav2_msgs.action').FollowPath
 PARAMS = ROOT / 'config' / 'hfuzzy_nav.params.yaml'
-STEERING = ('-p', 'controller:=enhanced', '-p', 'max_speed_mps:=0.5',
+STEERING = ('-p', 'controller:=enhanced', '-p', 'max_speed_mps:=0.5', '-p', 'cruise_speed_mps:=0.5',
             '-p', 'max_accel_mps2:=0.5', '-p', 'max_lateral_accel_mps2:=0.5',
             '-p', 'max_rate_radps:=2.0', '-p', 'max_angular_accel_radps2:=10.0')
 
