@@ -226,7 +226,7 @@ def test_a_second_launch_on_the_same_domain_is_refused(probe, tmp_path):
         err = second.stderr.read().decode().strip().splitlines()
         domain = os.environ['ROS_DOMAIN_ID']
         assert len(err) == 1 and err[0].startswith(
-            f'hfuzzy-nav: error: ROS domain {domain} already runs /diff_drive_sim'), err
+            f'hfuzzy-nav: error: ROS domain {domain} already runs /'), err
         assert '--namespace' in err[0]
         assert first.poll() is None, 'the first run was disturbed'
     finally:

@@ -22,7 +22,8 @@ def battery(volts):
 
 
 def test_duty_cycles_follow_the_bus_voltage_from_best_effort_drivers(probe, procs):
-    procs.append(NodeProc(MODULE, '-p', 'output:=duty', '-p', 'supply_voltage_V:=24.0'))
+    procs.append(NodeProc(MODULE, '-p', 'output:=duty', '-p', 'supply_voltage_V:=24.0',
+                          '-p', 'max_speed_mps:=3.0'))   # 2.9 m/s saturates
     duty = probe.subscribe(Float64MultiArray, 'wheel_commands')
     cmd = probe.publisher(Twist, 'cmd_vel')
     bat = probe.publisher(BatteryState, 'battery_state', qos_profile_sensor_data)

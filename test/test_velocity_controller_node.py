@@ -105,7 +105,7 @@ def test_velocity_controller_drops_nan_commands(probe, controller):
 
 def test_voltages_stay_within_the_supply(probe, controller):
     volts, cmd, _ = controller
-    send(probe, cmd, 2.9, w=5.9)  # within max_speed_mps and max_rate_radps, beyond the supply
+    send(probe, cmd, 0.95, w=2.9)  # within max_speed_mps and max_rate_radps, beyond the supply
     assert all(abs(v) <= 24.0 for m in volts for v in m.data)
     assert max(abs(v) for v in volts[-1].data) == pytest.approx(24.0)
 

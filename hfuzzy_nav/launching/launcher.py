@@ -164,16 +164,37 @@ class Launch:
         on the domain: two graphs on one domain talk to each other silently."""
         ours = {f"{n.namespace.rstrip('/')}/{n.name}" for n in launched}
         end = time.monotonic() + CLASH_CHECK_S
+        ghosts = set()
         while time.monotonic() < end:
             present = {f"{ns.rstrip('/')}/{name}"
                        for name, ns in monitor.get_node_names_and_namespaces()}
-            clash = sorted(ours & present)
+            clash = sorted((ours & present) - ghosts)
+            # A node killed outright stays in discovery until its lease ends (20 s):
+            # only a node that answers is another run's.
+            ghosts.update(n for n in clash if not self.answers(monitor, n))
+            clash = [n for n in clash if n not in ghosts]
             if clash:
                 domain = os.environ.get('ROS_DOMAIN_ID') or '0'
                 raise HfuzzyError(f'ROS domain {domain} already runs {", ".join(clash)}: another '
                                   'graph? Set ROS_DOMAIN_ID to a free domain, or give this run '
                                   '--namespace')
             time.sleep(0.05)
+
+    @staticmethod
+    def answers(monitor, name, timeout_s=1.0):
+        """Whether the node `name` answers a get_parameters call within timeout_s."""
+        from rcl_interfaces.srv import GetParameters
+        client = monitor.create_client(GetParameters, f'{name}/get_parameters')
+        try:
+            if not client.wait_for_service(timeout_sec=timeout_s):
+                return False
+            future = client.call_async(GetParameters.Request(names=['use_sim_time']))
+            end = time.monotonic() + timeout_s
+            while not future.done() and time.monotonic() < end:
+                time.sleep(0.01)
+            return future.done()
+        finally:
+            monitor.destroy_client(client)
 
     def check_alive(self):
         for p in self.procs:

@@ -92,6 +92,16 @@ class Watch(GuardedNode):
         if MARK not in msg.name:
             self.last_joints = msg
 
+    def start_twin(self, period_s=0.01):
+        """Republish the last encoder reading on joint_states from now on, as a
+        stale driver's twin would (a second publisher)."""
+        twin = self.create_publisher(JointState, 'joint_states', CONTROL_QOS)
+
+        def republish():
+            if self.last_joints is not None:
+                twin.publish(self.last_joints)
+        self.create_timer(period_s, republish)
+
     def inject(self):
         """One round of hostile messages on every input (20 Hz while injecting)."""
         if not self.injecting or self.last_joints is None:

@@ -58,8 +58,10 @@ def wait_for(condition, timeout_s, what):
         time.sleep(0.02)
 
 
-def node_fault(victim, log_dir):
-    """Kill `victim` (SIGKILL) while the robot tracks the S-curve; returns a row."""
+def node_fault(victim, log_dir, twin=False):
+    """Kill `victim` (SIGKILL) while the robot tracks the S-curve; returns a row.
+    With `twin`, a second publisher republishes the last joint_states from 1 s
+    before the kill on (a dead driver's twin)."""
     log_dir = Path(log_dir)
     log_dir.mkdir(parents=True, exist_ok=True)
     args = graph.GraphArgs(min_subscribers=1)   # the steering
@@ -76,16 +78,21 @@ def node_fault(victim, log_dir):
         watch = observer.watch
         wait_for(lambda: watch.speed() > MOVING_MPS, 60.0, 'the robot to move')
         time.sleep(0.5)
+        if twin:
+            watch.start_twin()
+            time.sleep(1.0)
         t0 = time.monotonic()
         procs[victim].proc.send_signal(signal.SIGKILL)
         procs[victim].stopping = True
         time.sleep(OBSERVE_S)
         series = 'commanded' if victim == 'diff_drive_sim' else 'applied'
         to_zero = watch.zero_since(t0, series)
-        return {'fault': f'{victim} killed (SIGKILL)', 'time_to_0V_s': to_zero,
+        fault = f'{victim} killed (SIGKILL)' + (', a twin republishing its joint_states'
+                                                if twin else '')
+        return {'fault': fault, 'time_to_0V_s': to_zero,
                 # with the plant dead there is no robot to move
                 'distance_after_m': None if victim == 'diff_drive_sim' else watch.distance_since(t0),
-                'reaction': REACTIONS[victim]}
+                'reaction': REACTIONS['twin' if twin else victim]}
     finally:
         stop_processes(list(procs.values()))
         observer.close()
@@ -97,6 +104,8 @@ REACTIONS = {
     'odometry': "no odom, no cmd_vel: velocity_controller's cmd_vel_timeout_s: 0 V",
     'diff_drive_sim': "no joint_states: velocity_controller's encoder_timeout_s: 0 V",
     'path_publisher': 'none needed: the path is latched, tracking goes on',
+    'twin': 'two publishers on joint_states: velocity_controller stops at once, and '
+            'refuses the twin once alone',
 }
 
 
@@ -199,6 +208,8 @@ def run_campaign(out_dir=None, progress=print):
                    'path_publisher'):
         progress(f'killing {victim} ...')
         rows.append(node_fault(victim, work / victim))
+    progress('a twin on joint_states, then the plant killed ...')
+    rows.append(node_fault('diff_drive_sim', work / 'twin', twin=True))
     for sig in (signal.SIGKILL, signal.SIGTERM, signal.SIGHUP):
         progress(f'{signal.Signals(sig).name} to the launcher ...')
         rows.append(launcher_fault(sig, work / f'launcher_{sig}'))
