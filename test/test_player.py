@@ -16,7 +16,7 @@ def test_play_keeps_the_recorded_timing_and_publishes_a_clock(tmp_path, probe):
     clocks = probe.subscribe(Clock, '/clock', CLOCK_QOS)
     arrivals = []
     probe.node.create_subscription(Twist, '/cmd_vel', lambda m: arrivals.append(time.monotonic()), 10)
-    play = start_cli('play', bag, '--clock', '--topics', '/cmd_vel', '--delay', '2.0')
+    play = start_cli('play', bag, '--clock', '--topics', '/cmd_vel', '--delay', '10.0')
     assert wait_cli(probe, play) == 0, play.stderr.read().decode()
     assert len(cmds) == 100 and [m.linear.x for m in cmds][:3] == [0.0, 0.01, 0.02]
     assert 0.8 < arrivals[-1] - arrivals[0] < 1.5   # recorded span 0.99 s, played in real time
@@ -28,7 +28,7 @@ def test_play_loops_and_scales_the_rate(tmp_path, probe):
     bag = tmp_path / 'b'
     write_bag(bag, n=50)
     cmds = probe.subscribe(Twist, '/cmd_vel')
-    play = start_cli('play', bag, '--loop', '--rate', '5', '--topics', '/cmd_vel', '--delay', '2.0')
+    play = start_cli('play', bag, '--loop', '--rate', '5', '--topics', '/cmd_vel', '--delay', '10.0')
     try:
         probe.spin_until(lambda: len(cmds) >= 120, 60.0, 'two loops')
     finally:
@@ -42,7 +42,7 @@ def test_play_refuses_topics_a_live_node_publishes_unless_remapped_or_forced(tmp
     bag = tmp_path / 'b'
     write_bag(bag, n=20)
     live = probe.publisher(Twist, '/cmd_vel')     # a live graph's command publisher
-    play = start_cli('play', bag, '--topics', '/cmd_vel', '--delay', '1.0')
+    play = start_cli('play', bag, '--topics', '/cmd_vel', '--delay', '10.0')
     assert wait_cli(probe, play) == 2
     err = play.stderr.read().decode()
     assert err.startswith('hfuzzy-nav: error: refusing to publish onto a live graph: /cmd_vel '
@@ -50,7 +50,7 @@ def test_play_refuses_topics_a_live_node_publishes_unless_remapped_or_forced(tmp
     assert len(err.splitlines()) == 1
     cmds = probe.subscribe(Twist, '/replayed')
     play = start_cli('play', bag, '--topics', '/cmd_vel', '--remap', '/cmd_vel:=/replayed',
-                     '--delay', '1.0')
+                     '--delay', '10.0')
     assert wait_cli(probe, play) == 0, play.stderr.read().decode()
     forced = start_cli('play', bag, '--topics', '/cmd_vel', '--force', '--delay', '1.0')
     assert wait_cli(probe, forced) == 0

@@ -76,6 +76,8 @@ def test_a_twin_encoder_publisher_stops_the_wheels_and_a_dead_driver_stays_stopp
     drive(probe, cmd, 1.0, also=republish)
     after_twin = volts.since(t_twin)
     first_zero = next(s for s, m in volts.items if s >= t_twin and not any(m.data))
+    print(f'\n{"sim" if sim_time else "wall"} time: 0 V {first_zero - t_twin:.3f} s after the twin '
+          'started')
     assert first_zero - t_twin < 1.0, 'the twin was not noticed within a second'
     assert not nonzero(volts.since(first_zero)), 'driven again while two publish joint_states'
 
@@ -83,6 +85,9 @@ def test_a_twin_encoder_publisher_stops_the_wheels_and_a_dead_driver_stays_stopp
     plant.proc.wait(5)
     t_kill = time.monotonic()
     drive(probe, cmd, 2.0, also=republish)      # the twin goes on, alone
+    driven = [s for s, m in volts.items if s >= t_kill and any(m.data)]
+    print(f'after the plant died: {len(driven)} nonzero outputs, '
+          f'{len(volts.since(t_kill))} outputs in 2 s')
     assert volts.since(t_kill), 'the controller fell silent'
     assert not nonzero(volts.since(t_kill)), 'the wheels were driven behind the twin'
     assert after_twin
@@ -112,6 +117,8 @@ def test_a_stopped_sim_clock_cannot_keep_a_command_fresh(probe, procs):
         twin.publish(last)
         probe.spin_for(0.01)
     driven = [s for s, m in volts.items if s >= t_kill and any(m.data)]
+    print(f'\nclock stopped: last nonzero output '
+          f'{(driven[-1] - t_kill) if driven else 0.0:.3f} s after the plant died')
     assert not driven or driven[-1] - t_kill <= 0.6, (
         f'driven {driven[-1] - t_kill:.2f} s after the clock stopped')
     assert volts.since(t_kill + 1.0) and not nonzero(volts.since(t_kill + 1.0))
@@ -175,7 +182,9 @@ def test_odometry_bridges_a_stall_of_any_length(probe, procs, stall_s):
     (SIGSTOP) for stall_s, then continued. Its error against the ground truth
     grows by under 0.02 m across the stall (the fault-free drift is mm)."""
     from hfuzzy_nav.ros.qos import SENSOR_QOS
-    procs.append(NodeProc(SIM, '-p', 'publish_clock:=false'))
+    # A long command timeout: a late voltage message (a loaded machine) must not
+    # change the motion across the stall, which the bridge takes as one arc.
+    procs.append(NodeProc(SIM, '-p', 'publish_clock:=false', '-p', 'command_timeout_s:=5.0'))
     procs.append(NodeProc(ODOMETRY, '-p', 'publish_tf:=false'))
     odometry = procs[-1]
     volts = probe.publisher(Float64MultiArray, 'wheel_voltages')
@@ -207,6 +216,7 @@ def test_odometry_bridges_a_stall_of_any_length(probe, procs, stall_s):
         os.kill(odometry.pid, signal.SIGCONT)
     push(1.0)
     after = error_now()
+    print(f'\nstall {stall_s} s: odometry off the truth {before:.4f} m before, {after:.4f} m after')
     assert after - before <= 0.02, f'odometry {after:.3f} m off the truth after the stall ' \
                                    f'({before:.3f} m before)'
     assert 'bridged' in odometry.output()

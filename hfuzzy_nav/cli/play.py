@@ -12,7 +12,8 @@ def add_arguments(parser):
     parser.add_argument('--loop', action='store_true', help='play again and again')
     parser.add_argument('--clock', action='store_true', help='publish /clock from the bag time')
     parser.add_argument('--delay', type=float, default=1.0,
-                        help='seconds to wait for subscribers first')
+                        help='seconds at most to wait for subscribers first (it starts as soon '
+                        'as every topic has one)')
     parser.add_argument('--force', action='store_true',
                         help='publish even on topics that live nodes already publish')
     options.add_strict(parser)

@@ -120,15 +120,23 @@ def play(bag, rate=1.0, topics=None, remaps=None, loop=False, publish_clock=Fals
         player = Player(bag, context, rate=rate, topics=topics, remaps=remaps,
                         publish_clock=publish_clock, strict=strict)
         executor.add_node(player)
-        end = time.monotonic() + max(delay_s, LIVE_CHECK_S)   # discovery, then a look
-        while time.monotonic() < end:
+        # Discovery: until every publisher has a subscriber (or --delay is up),
+        # and at least LIVE_CHECK_S, to see the live publishers too.
+        start = time.monotonic()
+        while True:
             executor.spin_once(timeout_sec=0.01)
-        live = {} if force else player.live_publishers()
-        if live:
-            raise HfuzzyError('refusing to publish onto a live graph: '
-                              + '; '.join(f'{t} (published by {", ".join(n)})'
-                                          for t, n in sorted(live.items()))
-                              + '. Remap them (--remap FROM:=TO), pick --topics, or --force')
+            waited = time.monotonic() - start
+            if waited < LIVE_CHECK_S:
+                continue
+            live = {} if force else player.live_publishers()
+            if live:
+                raise HfuzzyError('refusing to publish onto a live graph: '
+                                  + '; '.join(f'{t} (published by {", ".join(n)})'
+                                              for t, n in sorted(live.items()))
+                                  + '. Remap them (--remap FROM:=TO), pick --topics, or --force')
+            if waited >= delay_s or all(p.get_subscription_count() > 0
+                                        for p in player.pubs.values()):
+                break
         delay_s = 0.0
         loops = 0
         while True:
