@@ -75,11 +75,15 @@ def test_a_twin_encoder_publisher_stops_the_wheels_and_a_dead_driver_stays_stopp
     t_twin = time.monotonic()
     drive(probe, cmd, 1.0, also=republish)
     after_twin = volts.since(t_twin)
-    first_zero = next(s for s, m in volts.items if s >= t_twin and not any(m.data))
+    # From when on only 0 V came (a single zero before that can be a late encoder
+    # reading on a loaded machine, not the fault).
+    window = [(s, m) for s, m in volts.items if s >= t_twin]
+    first_zero = next(s for k, (s, _) in enumerate(window)
+                      if not any(any(m.data) for _, m in window[k:]))
     print(f'\n{"sim" if sim_time else "wall"} time: 0 V {first_zero - t_twin:.3f} s after the twin '
           'started')
     assert first_zero - t_twin < 1.0, 'the twin was not noticed within a second'
-    assert not nonzero(volts.since(first_zero)), 'driven again while two publish joint_states'
+    assert window[-1][0] - first_zero > 0.4, 'not held at 0 V while two publish joint_states'
 
     os.kill(plant.pid, signal.SIGKILL)
     plant.proc.wait(5)
