@@ -49,24 +49,26 @@ def nonzero(volts):
     return [m for m in volts if any(abs(u) > 0.0 for u in m.data)]
 
 
-def start_plant_and_controller(procs, sim_time):
-    sim_args = ['-p', f'publish_clock:={str(sim_time).lower()}']
-    procs.append(NodeProc(SIM, *sim_args))
-    procs.append(NodeProc(CONTROLLER, '-p', f'use_sim_time:={str(sim_time).lower()}'))
-    return procs[-2], procs[-1]
-
-
-@pytest.mark.parametrize('sim_time', [False, True], ids=['wall_time', 'sim_time'])
-def test_a_twin_encoder_publisher_stops_the_wheels_and_a_dead_driver_stays_stopped(
-        probe, procs, sim_time):
+def driving(probe, procs, sim_time):
+    """The plant and the controller started, driven for 1.5 s (checked):
+    (plant, controller, wheel_voltages Log, joint_states Log, cmd_vel publisher)."""
     from hfuzzy_nav.ros.qos import SENSOR_QOS
-    plant, controller = start_plant_and_controller(procs, sim_time)
+    procs.append(NodeProc(SIM, '-p', f'publish_clock:={str(sim_time).lower()}'))
+    procs.append(NodeProc(CONTROLLER, '-p', f'use_sim_time:={str(sim_time).lower()}'))
     volts = Log(probe, Float64MultiArray, 'wheel_voltages')
     joints = Log(probe, JointState, 'joint_states', SENSOR_QOS)
     cmd = probe.publisher(Twist, 'cmd_vel')
     probe.spin_until(lambda: joints.items and volts.items, 30.0, 'the plant and the controller')
     drive(probe, cmd, 1.5)
     assert nonzero(volts.since(time.monotonic() - 0.3)), 'not driving before the fault'
+    return procs[-2], procs[-1], volts, joints, cmd
+
+
+@pytest.mark.parametrize('sim_time', [False, True], ids=['wall_time', 'sim_time'])
+def test_a_twin_encoder_publisher_stops_the_wheels_and_a_dead_driver_stays_stopped(
+        probe, procs, sim_time):
+    from hfuzzy_nav.ros.qos import SENSOR_QOS
+    plant, controller, volts, joints, cmd = driving(probe, procs, sim_time)
 
     twin = probe.publisher(JointState, 'joint_states', SENSOR_QOS)
 
@@ -104,13 +106,7 @@ def test_a_stopped_sim_clock_cannot_keep_a_command_fresh(probe, procs):
     keeps the encoders coming. On sim time no ROS-clock age grows: the command
     ages by the steady clock, and the wheels go to 0 V within its timeout."""
     from hfuzzy_nav.ros.qos import SENSOR_QOS
-    plant, controller = start_plant_and_controller(procs, True)
-    volts = Log(probe, Float64MultiArray, 'wheel_voltages')
-    joints = Log(probe, JointState, 'joint_states', SENSOR_QOS)
-    cmd = probe.publisher(Twist, 'cmd_vel')
-    probe.spin_until(lambda: joints.items and volts.items, 30.0, 'the plant and the controller')
-    drive(probe, cmd, 1.5)
-    assert nonzero(volts.since(time.monotonic() - 0.3))
+    plant, _, volts, joints, _ = driving(probe, procs, True)
     last = joints.items[-1][1]
     os.kill(plant.pid, signal.SIGKILL)
     plant.proc.wait(5)
