@@ -51,7 +51,7 @@ def test_a_node_that_dies_is_named_and_the_launch_fails(tmp_path):
 
 
 def test_velocity_mode_tracks_the_fig_6_profile_through_the_graph(tmp_path):
-    out = launch('velocity_profile', '--rate', '2', '--json', tmp_path / 'v.json',
+    out = launch('velocity_profile', '--json', tmp_path / 'v.json',
                  '--log-dir', tmp_path / 'logs')
     assert out.returncode == 0, out.stdout + out.stderr
     graph = json.loads((tmp_path / 'v.json').read_text())

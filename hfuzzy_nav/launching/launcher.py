@@ -21,9 +21,14 @@ from hfuzzy_nav.ros.graph import OVERLOAD_RATIO, PARENT_PID_ENV
 
 RECORD_BEFORE_START = ('joint_states', 'ground_truth/odom', 'odom', 'cmd_vel', 'wheel_voltages')
 STARTUP_TIMEOUT_S = 60.0
-# Before it starts anything, the launcher looks this long for nodes of the same
-# names on its domain (another run): discovery on one machine takes 0.1-0.3 s.
-CLASH_CHECK_S = 0.6
+# Before it starts anything, the launcher looks for nodes of the same names on
+# its domain (another run). Measured from a fresh process under a loaded
+# machine: a running graph's topics show in 0.0-0.9 s, its node names in
+# 0.0-2.9 s. So it looks CLASH_CHECK_S, and up to CLASH_CONFIRM_S when one of
+# this run's topics is already there.
+CLASH_CHECK_S = 1.0
+CLASH_CONFIRM_S = 5.0
+ANSWER_TIMEOUT_S = 3.0      # a loaded node's parameter service, per clashing name
 STOP_TIMEOUT_S = 5.0
 
 
@@ -163,9 +168,13 @@ class Launch:
         """An HfuzzyError if nodes of the names this run would start already run
         on the domain: two graphs on one domain talk to each other silently."""
         ours = {f"{n.namespace.rstrip('/')}/{n.name}" for n in launched}
-        end = time.monotonic() + CLASH_CHECK_S
+        our_topics = {f"{self.namespace.rstrip('/')}/{t}" for t in RECORD_BEFORE_START}
+        start = time.monotonic()
+        end = start + CLASH_CHECK_S
         ghosts = set()
         while time.monotonic() < end:
+            if any(monitor.count_publishers(t) for t in our_topics):
+                end = start + CLASH_CONFIRM_S    # someone publishes here: wait for its names
             present = {f"{ns.rstrip('/')}/{name}"
                        for name, ns in monitor.get_node_names_and_namespaces()}
             clash = sorted((ours & present) - ghosts)
@@ -178,10 +187,12 @@ class Launch:
                 raise HfuzzyError(f'ROS domain {domain} already runs {", ".join(clash)}: another '
                                   'graph? Set ROS_DOMAIN_ID to a free domain, or give this run '
                                   '--namespace')
+            if ghosts and ghosts >= ours & present:
+                break                            # only the dead are here
             time.sleep(0.05)
 
     @staticmethod
-    def answers(monitor, name, timeout_s=1.0):
+    def answers(monitor, name, timeout_s=ANSWER_TIMEOUT_S):
         """Whether the node `name` answers a get_parameters call within timeout_s."""
         from rcl_interfaces.srv import GetParameters
         client = monitor.create_client(GetParameters, f'{name}/get_parameters')
