@@ -61,6 +61,20 @@ SLOW = {
         '2.3-6 s a scenario, 15-23 s for the 5: 12,000 points against a search over every segment',
 }
 
+# Modules whose tests time a live node graph (rates, latencies, tracking,
+# reaction times). scripts/test runs the suite on two pytest-xdist workers, a
+# module to a worker; these all go to one (the group `graph`), so that no two
+# graphs ever share the two cores: the other worker runs the rest.
+TIMED_GRAPH_MODULES = {
+    'test_bag_repair.py', 'test_baselines.py', 'test_diagnostics.py', 'test_diff_drive_base.py',
+    'test_diff_drive_sim.py', 'test_excitation_node.py', 'test_excite_identify_loop.py',
+    'test_faults.py', 'test_follow_path.py', 'test_fuzzy_steering_node.py',
+    'test_fuzzy_steering_paths.py', 'test_graph_end_to_end.py', 'test_namespaces.py',
+    'test_odometry_node.py', 'test_player.py', 'test_recorded_run.py', 'test_robot_launch_file.py',
+    'test_shared_graph.py', 'test_shutdown_race.py', 'test_velocity_controller_drivers.py',
+    'test_velocity_controller_node.py',
+}
+
 GUARD = 'fast tier: starts '  # every skip reason of the guard begins so
 
 
@@ -103,6 +117,9 @@ def pytest_collection_modifyitems(config, items):
             item.add_marker(pytest.mark.slow(reason=reason))
         if _module(item.nodeid) in PROCESS_MODULES:
             item.add_marker(pytest.mark.processes)
+        module = _module(item.nodeid)
+        item.add_marker(pytest.mark.xdist_group('graph' if module in TIMED_GRAPH_MODULES
+                                                else module))
     tiers = config.pluginmanager.get_plugin('hfuzzy_tiers')
     if tiers:
         tiers.select(config, items)

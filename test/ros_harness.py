@@ -12,10 +12,18 @@ from hfuzzy_nav.launching.launcher import pid_alive  # noqa: F401 - the tests' o
 ROOT = Path(__file__).resolve().parent.parent
 
 
+def run_domain():
+    """1 + pid % 200; under pytest-xdist, the workers of one run (children of
+    one process) get consecutive domains, so no two of them can share one."""
+    worker = os.environ.get('PYTEST_XDIST_WORKER', '')
+    if worker.startswith('gw') and worker[2:].isdigit():
+        return 1 + (os.getppid() * 8 + int(worker[2:]) % 8) % 200
+    return 1 + os.getpid() % 200
+
+
 def isolate_dds():
     """A ROS domain of this test run's own and localhost-only discovery."""
-    os.environ['ROS_DOMAIN_ID'] = str(os.environ.get('HFUZZY_TEST_DOMAIN_ID')
-                                      or 1 + os.getpid() % 200)
+    os.environ['ROS_DOMAIN_ID'] = str(os.environ.get('HFUZZY_TEST_DOMAIN_ID') or run_domain())
     os.environ['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     os.environ.pop('ROS_LOCALHOST_ONLY', None)
     return int(os.environ['ROS_DOMAIN_ID'])

@@ -25,8 +25,10 @@ def test_a_dead_path_publisher_changes_nothing(tmp_path):
     assert row['time_to_0V_s'] is None and row['distance_after_m'] > 0.5, row  # still tracking
 
 
-@pytest.mark.parametrize('sig, limit_s', [(signal.SIGKILL, 2.0), (signal.SIGTERM, 2.0),
-                                          (signal.SIGHUP, 2.0)])
+# Every process gone, their interpreters' exit included: 0.3-0.7 s in the
+# campaign (bench/faults.md), 3.3 s with the suite's other worker loading both cores.
+@pytest.mark.parametrize('sig, limit_s', [(signal.SIGKILL, 5.0), (signal.SIGTERM, 5.0),
+                                          (signal.SIGHUP, 5.0)])
 def test_the_launcher_takes_its_nodes_with_it(tmp_path, sig, limit_s):
     row = faults.launcher_fault(sig, tmp_path)
     assert not row['left_running'], row

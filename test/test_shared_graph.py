@@ -49,9 +49,21 @@ def nonzero(volts):
     return [m for m in volts if any(abs(u) > 0.0 for u in m.data)]
 
 
+def matched(probe, publisher, count, also=None, timeout=30.0):
+    """Spin (calling `also`) until `publisher` reaches `count` subscriptions:
+    discovery takes up to seconds on a loaded machine, and what is published
+    before it is lost."""
+    def ready():
+        if also:
+            also()
+        return publisher.get_subscription_count() >= count
+    probe.spin_until(ready, timeout, f'{count} subscriptions on {publisher.topic_name}')
+
+
 def driving(probe, procs, sim_time):
-    """The plant and the controller started, driven for 1.5 s (checked):
-    (plant, controller, wheel_voltages Log, joint_states Log, cmd_vel publisher)."""
+    """The plant and the controller started and driving (checked), with
+    commands for 0.5 s since the first nonzero output: (plant, controller,
+    wheel_voltages Log, joint_states Log, cmd_vel publisher)."""
     from hfuzzy_nav.ros.qos import SENSOR_QOS
     procs.append(NodeProc(SIM, '-p', f'publish_clock:={str(sim_time).lower()}'))
     procs.append(NodeProc(CONTROLLER, '-p', f'use_sim_time:={str(sim_time).lower()}'))
@@ -59,7 +71,12 @@ def driving(probe, procs, sim_time):
     joints = Log(probe, JointState, 'joint_states', SENSOR_QOS)
     cmd = probe.publisher(Twist, 'cmd_vel')
     probe.spin_until(lambda: joints.items and volts.items, 30.0, 'the plant and the controller')
-    drive(probe, cmd, 1.5)
+    matched(probe, cmd, 1)
+    deadline = time.monotonic() + 30.0
+    while not nonzero(volts.since(time.monotonic() - 0.3)):
+        assert time.monotonic() < deadline, 'not driving before the fault'
+        drive(probe, cmd, 0.1)
+    drive(probe, cmd, 0.5)
     assert nonzero(volts.since(time.monotonic() - 0.3)), 'not driving before the fault'
     return procs[-2], procs[-1], volts, joints, cmd
 
@@ -74,6 +91,7 @@ def test_a_twin_encoder_publisher_stops_the_wheels_and_a_dead_driver_stays_stopp
 
     def republish():          # the last encoder angles, as a stale driver's twin would
         twin.publish(joints.items[-1][1])
+    matched(probe, twin, 2, also=republish)      # the probe's own Log and the controller
     t_twin = time.monotonic()
     drive(probe, cmd, 1.0, also=republish)
     after_twin = volts.since(t_twin)
@@ -112,7 +130,8 @@ def test_a_stopped_sim_clock_cannot_keep_a_command_fresh(probe, procs):
     plant.proc.wait(5)
     t_kill = time.monotonic()
     twin = probe.publisher(JointState, 'joint_states', SENSOR_QOS)
-    end = t_kill + 2.0
+    matched(probe, twin, 2, also=lambda: twin.publish(last))
+    end = max(t_kill + 2.0, time.monotonic() + 1.5)
     while time.monotonic() < end:
         twin.publish(last)
         probe.spin_for(0.01)

@@ -24,7 +24,7 @@ from hfuzzy_nav.ros.conversions import MAX_COORDINATE_M, odometry_msg, planar_po
 from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.parameters import StartupError, accept, check_updates, declare_robot
 from hfuzzy_nav.ros.preset_parameters import PresetParameters
-from hfuzzy_nav.ros.qos import CONTROL_QOS, SENSOR_QOS, TF_QOS
+from hfuzzy_nav.ros.qos import CONTROL_QOS, ENCODER_INTEGRATION_QOS, TF_QOS
 from hfuzzy_nav.ros.transforms import TFMessage, transform_stamped
 
 
@@ -55,7 +55,8 @@ class OdometryNode(HfuzzyNode):
                 raise StartupError('publish_tf: tf2_msgs is not installed (scripts/setup-venv '
                                    'builds it; on ROS, install ros-jazzy-tf2-msgs)')
             self.tf_pub = self.create_publisher(TFMessage, '/tf', TF_QOS)
-        self.watch_input(JointState, 'joint_states', self.on_joints, SENSOR_QOS, stops=False)
+        self.watch_input(JointState, 'joint_states', self.on_joints, ENCODER_INTEGRATION_QOS,
+                         stops=False)
         self.create_subscription(PoseWithCovarianceStamped, 'pose_correction', self.on_correction,
                                  CONTROL_QOS)
         self.add_on_set_parameters_callback(self.on_parameters)

@@ -16,7 +16,11 @@ from hfuzzy_nav.ros.qos import CLOCK_QOS
 from hfuzzy_nav.ros.bag_qos import dict_to_profile
 
 CLOCK_PERIOD_S = 0.01
-LIVE_CHECK_S = 0.6     # discovery of the live publishers on one machine takes 0.1-0.3 s
+# Discovery of live publishers on one machine, measured from a fresh process:
+# their topics in 0.0-0.9 s on a loaded machine, their node names up to 2.9 s.
+LIVE_CHECK_S = 1.0
+NAME_WAIT_S = 3.0      # more, for the names of publishers already seen
+UNKNOWN_NODE = '_NODE_NAME_UNKNOWN_'   # what rmw reports before a node's name is known
 
 
 def parse_remaps(remaps):
@@ -62,16 +66,18 @@ class Player(Node):
 
     def live_publishers(self):
         """{topic: [node names]} of the topics this player would publish on that
-        other nodes publish already (a live graph: its robot would be driven)."""
+        other nodes publish already (a live graph: its robot would be driven);
+        None for a node whose name is not discovered yet."""
         me = self.get_fully_qualified_name()
         out = {}
         pubs = list(self.pubs.values()) + ([self.clock_pub] if self.clock_pub else [])
         for pub in pubs:
-            others = [f"{i.node_namespace.rstrip('/')}/{i.node_name}"
+            others = [None if i.node_name == UNKNOWN_NODE
+                      else f"{i.node_namespace.rstrip('/')}/{i.node_name}"
                       for i in self.get_publishers_info_by_topic(pub.topic_name)]
             others = [n for n in others if n != me]
             if others:
-                out[pub.topic_name] = sorted(set(others))
+                out[pub.topic_name] = sorted(set(others), key=lambda n: n or '')
         return out
 
     def play_once(self, executor, delay_s=1.0):
@@ -129,10 +135,14 @@ def play(bag, rate=1.0, topics=None, remaps=None, loop=False, publish_clock=Fals
             if waited < LIVE_CHECK_S:
                 continue
             live = {} if force else player.live_publishers()
+            unnamed = any(None in names for names in live.values())
+            if live and unnamed and waited < LIVE_CHECK_S + NAME_WAIT_S:
+                continue
             if live:
+                said = {t: ', '.join(n or 'a node not yet named' for n in names)
+                        for t, names in live.items()}
                 raise HfuzzyError('refusing to publish onto a live graph: '
-                                  + '; '.join(f'{t} (published by {", ".join(n)})'
-                                              for t, n in sorted(live.items()))
+                                  + '; '.join(f'{t} (published by {said[t]})' for t in sorted(said))
                                   + '. Remap them (--remap FROM:=TO), pick --topics, or --force')
             if waited >= delay_s or all(p.get_subscription_count() > 0
                                         for p in player.pubs.values()):

@@ -12,6 +12,11 @@ CLOCK_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT,
 # reliable publishers and the best-effort ones of real drivers alike.
 SENSOR_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT,
                         durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
+# Odometry integrates every encoder reading: a second of them queued, so that a
+# node held up a moment (a loaded machine) takes up what came meanwhile.
+ENCODER_INTEGRATION_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT,
+                                     durability=DurabilityPolicy.VOLATILE,
+                                     history=HistoryPolicy.KEEP_LAST)
 # A path subscribed volatile matches every publisher (a planner's, RViz's); the
 # latched one also gets a transient-local publisher's last path when joining late.
 PATH_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,

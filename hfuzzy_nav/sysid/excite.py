@@ -97,24 +97,61 @@ class Excite:
         self.procs.append(proc)
         return proc
 
+    @staticmethod
+    def check_alive(procs):
+        """An HfuzzyError naming the first of `procs` that died."""
+        for p in procs:
+            code = p.died()
+            if code is not None:
+                raise HfuzzyError(f'node {p.name} (pid {p.pid}) died with status {code} '
+                                  f'(log: {p.log_path})')
+
+    def wait_for_the_recorder(self):
+        """Until the recorder subscribes to the base's recorded topics (the
+        plant's both; joint_states, and wheel_voltages_applied where some
+        driver publishes it, on a real base), so that the bag holds the
+        profile from its first step. wheel_voltages is the excitation node's
+        own wait (min_subscribers)."""
+        import rclpy
+        context = rclpy.Context()
+        rclpy.init(context=context)
+        node = rclpy.create_node('excite_monitor', context=context)
+        try:
+            def missing():
+                needed = ['/joint_states', '/wheel_voltages_applied']
+                return [t for t in needed
+                        if (self.sim or t == '/joint_states' or node.count_publishers(t))
+                        and not any(i.node_name == 'recorder'
+                                    for i in node.get_subscriptions_info_by_topic(t))]
+            deadline = time.monotonic() + STARTUP_TIMEOUT_S
+            while missing():
+                self.check_alive(self.procs)
+                if time.monotonic() > deadline:
+                    raise HfuzzyError(f'the recorder did not subscribe to {", ".join(missing())} '
+                                      f'within {STARTUP_TIMEOUT_S:g} s (no joint_states?); logs '
+                                      f'in {self.log_dir}')
+                time.sleep(0.05)
+        finally:
+            node.destroy_node()
+            rclpy.shutdown(context=context)
+
     def run(self):
         nodes = self.plan()
         run_params = write_run_params(self.log_dir / 'run.params.yaml', nodes)
         handlers = {sig: signal.signal(sig, _interrupted) for sig in (signal.SIGTERM, signal.SIGHUP)}
         try:
-            for n in nodes:
+            for n in nodes[:-1]:
                 self.start(n, run_params)
+            if self.record_dir:
+                self.wait_for_the_recorder()
+            self.start(nodes[-1], run_params)
             self.progress(f'started {", ".join(f"{p.name} (pid {p.pid})" for p in self.procs)}')
             self.progress(f"excitation: {self.parameters.get('profile', 'default')} profile for "
                           f'{self.duration_s:g} s once joint_states arrive')
             excitation = self.procs[-1]
             deadline = time.monotonic() + STARTUP_TIMEOUT_S + self.duration_s + END_MARGIN_S
             while excitation.proc.poll() is None:
-                for p in self.procs[:-1]:
-                    code = p.died()
-                    if code is not None:
-                        raise HfuzzyError(f'node {p.name} (pid {p.pid}) died with status {code} '
-                                          f'(log: {p.log_path})')
+                self.check_alive(self.procs[:-1])     # the excitation node ends by itself
                 if time.monotonic() > deadline:
                     raise HfuzzyError('timed out waiting for the excitation to end (no joint_states '
                                       f'or no wheel_voltages subscriber?); logs in {self.log_dir}')
