@@ -121,6 +121,22 @@ def test_a_forged_long_interval_cannot_excuse_a_jump():
     assert gate.check(0.01, 0.04, 0.04, now_s=0.02)[0] == 'use'
 
 
+def test_a_step_longer_than_a_rate_is_an_arc_and_a_normal_one_is_not():
+    """Under max_gap_s, a 0.5 s step (a stall whose readings were lost) is
+    integrated as an exact arc, as a gap is; a 10 ms step by the integration
+    chosen."""
+    from hfuzzy_nav.core.dead_reckoning import EncoderGate
+    gate = EncoderGate(max_wheel_speed_radps=200.0, max_gap_s=1.0)
+    gate.check(0.0, 0.0, 0.0, now_s=0.0)
+    verdict, dt, _ = gate.check(0.01, 0.04, 0.06, now_s=0.01)
+    assert verdict == 'use' and not gate.as_arc(verdict, dt)
+    verdict, dt, _ = gate.check(0.51, 2.04, 3.06, now_s=0.51)
+    assert verdict == 'use' and gate.as_arc(verdict, dt)
+    verdict, dt, _ = gate.check(2.51, 10.04, 15.06, now_s=2.51)
+    assert verdict == 'bridge' and gate.as_arc(verdict, dt)
+    assert not gate.as_arc('skip', 0.5) and not gate.as_arc('restart', 0.0)
+
+
 def test_a_bridged_gap_moves_the_pose_along_the_exact_arc():
     """Euler odometry, a 2 s gap on a circle: the bridge takes the arc, so the pose
     lands where 200 small steps would have put it, not along the first heading."""

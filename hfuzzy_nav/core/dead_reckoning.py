@@ -105,7 +105,8 @@ class EncoderGate:
     """What to do with each encoder reading, so that one glitch cannot corrupt
     odometry for good: `use` it, `bridge` to it, `skip` it, or `restart` from it.
 
-    - use: the next reading, under max_gap_s after the last one used.
+    - use: the next reading, under max_gap_s after the last one used (one
+      more than ARC_STEP_S after it is integrated as an exact arc: `as_arc`).
     - bridge: one after a gap of more than max_gap_s (a stalled node or
       driver). The angles are absolute, so the travel across the gap is known:
       odometry integrates it as one arc, and reports the gap.
@@ -125,6 +126,9 @@ class EncoderGate:
 
     USE, BRIDGE, SKIP, RESTART = 'use', 'bridge', 'skip', 'restart'
     STEP_WINDOW_S = 0.1
+    # A step this long is a stall, not an encoder rate (5 periods at 100 Hz):
+    # integrated as one exact arc like a gap, as the start's heading is far off.
+    ARC_STEP_S = 0.05
 
     def __init__(self, max_wheel_speed_radps, max_gap_s, restart_after=5):
         self.max_speed = max_wheel_speed_radps
@@ -147,6 +151,11 @@ class EncoderGate:
         dt = 0.0 if self.last is None or verdict == self.RESTART else t_s - self.last[0]
         self.last, self.skipped = (t_s, left_rad, right_rad), 0
         return verdict, dt, reason
+
+    def as_arc(self, verdict, dt_s):
+        """Whether the step of check()'s (verdict, dt) is integrated as one exact
+        arc: a bridged gap, or a step longer than ARC_STEP_S."""
+        return verdict == self.BRIDGE or (verdict == self.USE and dt_s > self.ARC_STEP_S)
 
     def _judge(self, t, left, right, now):
         """(verdict, reason, whether a run of such skips may restart from one)."""

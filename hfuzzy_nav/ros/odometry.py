@@ -103,7 +103,7 @@ class OdometryNode(HfuzzyNode):
         elif verdict == EncoderGate.BRIDGE:
             self.gaps.append(dt)
             self.get_logger().warning(f'encoders: {reason} (the travel across it as one arc)')
-        v, w = dr.update(left, right, dt, True if verdict == EncoderGate.BRIDGE else None)
+        v, w = dr.update(left, right, dt, True if self.gate.as_arc(verdict, dt) else None)
         stamp = msg.header.stamp
         self.last_stamp_s = stamp_to_s(stamp)
         self.published += 1
