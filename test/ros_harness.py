@@ -93,9 +93,12 @@ class TestNode:
         self.received = {}
 
     def subscribe(self, kind, topic, qos=None):
-        from hfuzzy_nav.ros.qos import CONTROL_QOS
+        """Every message of `topic`, into a list. By default reliable and 1000 deep:
+        this process, held up on a loaded machine, must not drop what it checks."""
+        from rclpy.qos import QoSProfile
         self.received[topic] = []
-        self.node.create_subscription(kind, topic, self.received[topic].append, qos or CONTROL_QOS)
+        self.node.create_subscription(kind, topic, self.received[topic].append,
+                                      qos or QoSProfile(depth=1000))
         return self.received[topic]
 
     def publisher(self, kind, topic, qos=None):

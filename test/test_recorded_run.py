@@ -81,8 +81,7 @@ def test_analyze_matches_the_launcher_within_ten_percent_and_plots(recorded):
 def test_replayed_joint_states_reproduce_the_recorded_odometry(recorded, probe, procs):
     bag, _, tmp = recorded
     procs.append(NodeProc('hfuzzy_nav.ros.odometry', '-r', '__ns:=/replay', log_dir=tmp))
-    from rclpy.qos import QoSProfile
-    replayed = probe.subscribe(Odometry, '/replay/odom', QoSProfile(depth=1000))  # all, if late
+    replayed = probe.subscribe(Odometry, '/replay/odom')
     # The node's start can take seconds on a loaded box: play only once it listens.
     probe.spin_until(lambda: probe.node.count_subscribers('/replay/joint_states') >= 1
                      and probe.node.count_publishers('/replay/odom') >= 1, 60.0,
