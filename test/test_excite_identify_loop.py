@@ -1,6 +1,7 @@
 """The whole loop over DDS: `excite --sim` on a simulated base with a hidden,
 perturbed robot (given to the plant only), then `identify` on the bag: the
 perturbed values come back, and what the record cannot determine is named."""
+import json
 import subprocess
 import sys
 
@@ -35,7 +36,8 @@ def test_excite_then_identify_recovers_a_hidden_robot(tmp_path):
     out = cli('excite', '--sim', '--profile', 'prbs', '--duration', '12', '--params', params,
               '--record', tmp_path / 'bag', '--log-dir', tmp_path / 'logs')
     assert out.returncode == 0, out.stdout + out.stderr
-    out = cli('identify', tmp_path / 'bag', '--out', tmp_path / 'robot.yaml')
+    out = cli('identify', tmp_path / 'bag', '--out', tmp_path / 'robot.yaml', '--json',
+              tmp_path / 'id.json')
     assert out.returncode == 0, out.stdout + out.stderr
     print(out.stdout)
     robot = load_robot(tmp_path / 'robot.yaml')
@@ -49,3 +51,9 @@ def test_excite_then_identify_recovers_a_hidden_robot(tmp_path):
             continue
         assert abs(obj - truth) <= tolerance * truth, (parts, obj, truth)
     assert 'armature_resistance_ohm' not in held and 'back_emf' not in held
+    # The bag says which robot the plant ran (its provenance): identify sets it
+    # beside the fit, and for an --sim run that is the hidden truth.
+    assert "the robot the run was recorded with" in out.stdout
+    report = json.loads((tmp_path / 'id.json').read_text())
+    for parts, truth in TRUTH.items():
+        assert report['recorded_robot']['.'.join(parts)] == truth

@@ -2,6 +2,7 @@
 diff_drive_sim publishes it), identified into a loadable robot.yaml; the
 refusals are one line and exit 2."""
 import numpy as np
+import pytest
 from rclpy.serialization import serialize_message
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -140,3 +141,11 @@ def test_an_interval_takes_the_voltages_published_within_it():
     got = applied_per_interval(js, published, volts)
     # One: itself; two: their mean; none: the first after, which covers the interval.
     assert got.tolist() == [[1.0, -1.0], [3.0, -3.0], [8.0, -8.0], [8.0, -8.0]]
+
+
+def test_the_fit_is_set_beside_the_robot_the_bag_was_recorded_with():
+    from hfuzzy_nav.sysid.identify import against_recorded
+    rows = against_recorded({'payload_kg': 44.0, 'coulomb_friction_Nm': 0.75},
+                            {'payload_kg': 40.0, 'wheel_radius_m': 0.1, 'coulomb_friction_Nm': 'x'})
+    assert rows == [('payload_kg', 40.0, 44.0, pytest.approx(0.1))]
+    assert against_recorded({'payload_kg': 44.0}, {}) == []

@@ -5,6 +5,7 @@ import threading
 
 import numpy as np
 from geometry_msgs.msg import Twist
+from rclpy.qos import QoSProfile
 from nav_msgs.msg import Odometry, Path
 from sensor_msgs.msg import JointState
 from std_msgs.msg import Float64MultiArray
@@ -31,7 +32,11 @@ class RunMonitor(GuardedNode):
         self.counts = {t: 0 for t in COUNTED}
         self.window_start_counts = None
         self.create_subscription(Odometry, 'ground_truth/odom', self.on_truth, CONTROL_QOS)
-        self.create_subscription(Path, 'reference_path', self.on_path, LATCHED_QOS)
+        # 10 deep: paths from others (the fault campaign's, a planner's) must not
+        # push the run's own out of the queue before this thread takes it.
+        self.create_subscription(Path, 'reference_path', self.on_path,
+                                 QoSProfile(depth=10, reliability=LATCHED_QOS.reliability,
+                                            durability=LATCHED_QOS.durability))
         for topic, kind in COUNTED.items():
             self.create_subscription(kind, topic, self._counter(topic), CONTROL_QOS)
 

@@ -24,6 +24,22 @@ END_MARGIN_S = 10.0
 EXIT_TRIPPED = 3              # ros.excitation's status when a speed limit stopped the profile
 
 
+def plant_provenance(params_file, data, profile):
+    """The recorder's provenance of an --sim excitation: the profile, and the
+    robot the simulated base runs (config/robot.yaml under the params file's
+    `/**` and diff_drive_sim sections, in file order), which identify then
+    compares with what it fits."""
+    from hfuzzy_nav.core import provenance
+    from hfuzzy_nav.core.robot import ROBOT_SCHEMA, load_robot_dict
+    from hfuzzy_nav.core.schema import flatten
+    robot = flatten(load_robot_dict()[0])
+    for section, body in data.items():
+        if str(section).rsplit('/', 1)[-1] in ('**', '*', 'diff_drive_sim'):
+            robot.update({k: v for k, v in flatten(body['ros__parameters']).items() if k in robot})
+    return provenance.make('excitation', profile or 'default',
+                           ROBOT_SCHEMA.check_flat(robot, f'{params_file}: diff_drive_sim'))
+
+
 def _interrupted(signum, _frame):
     raise KeyboardInterrupt(f'signal {signum}')   # unwinds into stop_processes
 
@@ -62,7 +78,9 @@ class Excite:
         self.params_file = Path(params_file) if params_file else graph.default_params_file()
         if not self.params_file.is_file():
             raise HfuzzyError(f'{self.params_file}: params file not found')
-        graph.check_params_file(load_yaml(self.params_file), self.params_file)
+        params = load_yaml(self.params_file)
+        graph.check_params_file(params, self.params_file)
+        self.provenance = plant_provenance(self.params_file, params, profile) if sim else ''
         self.record_dir = Path(record_dir).resolve() if record_dir else None
         if self.record_dir and self.record_dir.exists() and any(self.record_dir.iterdir()):
             raise HfuzzyError(f'--record {self.record_dir}: already exists and is not empty')
@@ -84,7 +102,8 @@ class Excite:
             out.append(launched('diff_drive_sim', {'publish_clock': False, 'real_time_factor': 1.0}))
         if self.record_dir:
             out.append(launched('recorder', {'output': str(self.record_dir),
-                                             'topics': list(RECORDED_TOPICS)}, 'recorder'))
+                                             'topics': list(RECORDED_TOPICS),
+                                             'provenance': self.provenance}, 'recorder'))
         # The profile starts once the base (and the recorder) listen to wheel_voltages.
         out.append(launched('excitation', dict(self.parameters,
                                                min_subscribers=1 + bool(self.record_dir))))

@@ -1,6 +1,7 @@
 """`hfuzzy-nav identify BAG`: the plant's parameters fitted to a recorded run
 (wheel_voltages_applied, or wheel_voltages, and joint_states), validated on
 the held-out end of the bag, written as a robot.yaml that `--robot` accepts."""
+import math
 import re
 import time
 from pathlib import Path
@@ -278,6 +279,17 @@ def _plots(rec, result, plots_dir):
     print(f'plot: {path}')
 
 
+def against_recorded(values, recorded):
+    """[(key, recorded value, fitted value, fitted / recorded - 1)] for the
+    fitted keys the bag's provenance gives a robot value for."""
+    out = []
+    for key, fitted in values.items():
+        was = recorded.get(key)
+        if isinstance(was, (int, float)) and not isinstance(was, bool):
+            out.append((key, float(was), float(fitted), fitted / was - 1.0 if was else math.inf))
+    return out
+
+
 def identify_command(bag, robot_file=None, fit=None, out='robot.yaml', json_path=None,
                      plots_dir=None, strict=False):
     wall0 = time.perf_counter()
@@ -292,11 +304,22 @@ def identify_command(bag, robot_file=None, fit=None, out='robot.yaml', json_path
     print(f'{bag}: {rec.t_s.size} joint_states samples, voltages from {topic}, '
           f'effort {"used" if result.used_effort else "not recorded"}')
     print(result.table())
+    from hfuzzy_nav.core import provenance
+    # the reader above warned of any damage already
+    recorded = provenance.robot_values(BagReader(bag, strict=strict).provenance()) or {}
+    compared = against_recorded(result.values, recorded)
+    if compared:
+        print('the robot the run was recorded with (the bag\'s provenance), against the fit:')
+        for key, was, fitted, rel in compared:
+            print(f'  {key:42s} {was:11.5g} -> {fitted:11.5g} ({rel:+.1%})')
+    else:
+        print(f'note: {bag} does not say which robot it was recorded with: nothing to compare')
     write_robot_yaml(start_file, result.values, out)
     print(f'robot: {out} (from {start_file}, the fitted values replaced)')
     if json_path:
         from hfuzzy_nav.reports.result_files import write_json
-        write_json(json_path, dict(result.as_dict(), bag=str(bag), robot_file=str(out)))
+        write_json(json_path, dict(result.as_dict(), bag=str(bag), robot_file=str(out),
+                                   recorded_robot={k: was for k, was, _, _ in compared}))
         print(f'report: {json_path}')
     if plots_dir:
         _plots(rec, result, plots_dir)
