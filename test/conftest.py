@@ -36,6 +36,7 @@ PROCESS_MODULES = {
     'test_excite_identify_loop.py',
     'test_faults.py',
     'test_follow_path.py',
+    'test_goal_storm.py',
     'test_fuzzy_steering_node.py',
     'test_fuzzy_steering_paths.py',
     'test_input_faults.py',

@@ -50,26 +50,36 @@ def test_every_node_executable_is_installed_where_ros2_run_looks(workspace):
             / 'packages' / 'hfuzzy_nav').is_file()
 
 
-def test_every_installed_node_starts_and_stops_cleanly(workspace):
+def test_every_installed_node_starts_and_stops_cleanly(workspace, tmp_path):
     install = workspace / 'install' / 'hfuzzy_nav'
     site = next((install / 'lib').glob('python3*/site-packages'))
     env = dict(os.environ, PYTHONPATH=str(site),
                AMENT_PREFIX_PATH=f'{install}:{Path(sys.executable).parent.parent}')
-    procs = {}
+    procs, logs = {}, {}
     try:
         for name in (entry.executable for entry in NODES):
-            procs[name] = subprocess.Popen([str(install / 'lib' / 'hfuzzy_nav' / name),
-                                            '--ros-args', '-r', '__ns:=/colcon_test'],
-                                           env=env, cwd=workspace, stdout=subprocess.PIPE,
-                                           stderr=subprocess.STDOUT)
+            # Output to a file: a pipe nobody reads fills up and blocks the node's exit.
+            logs[name] = tmp_path / f'{name}.log'
+            with open(logs[name], 'wb') as log:
+                procs[name] = subprocess.Popen([str(install / 'lib' / 'hfuzzy_nav' / name),
+                                                '--ros-args', '-r', '__ns:=/colcon_test'],
+                                               env=env, cwd=workspace, stdout=log,
+                                               stderr=subprocess.STDOUT)
         time.sleep(5.0)
         for name, p in procs.items():
-            assert p.poll() is None, f'{name} exited: {p.stdout.read().decode()}'
+            assert p.poll() is None, f'{name} exited: {logs[name].read_text(errors="replace")}'
     finally:
         for p in procs.values():
             if p.poll() is None:
                 p.send_signal(signal.SIGINT)
-        codes = {name: p.wait(15) for name, p in procs.items()}
+        codes = {}
+        for name, p in procs.items():
+            try:
+                codes[name] = p.wait(15)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                codes[name] = f'still running 15 s after SIGINT (killed): ' \
+                              f'{logs[name].read_text(errors="replace")[-2000:]}'
     # The installed copy found its config through the ament index (the path publisher
     # loads config/scenarios/s_curve.yaml) and every node shut down cleanly.
     assert codes == {name: 0 for name in procs}, codes
