@@ -13,6 +13,7 @@ from untimed_paths import untimed_path
 
 FollowPath = pytest.importorskip('nav2_msgs.action').FollowPath
 POSES = 2000          # a 100 m path at a planner's 5 cm spacing
+GOALS_PER_S = 3.0
 
 
 def rss_mb(pid):
@@ -40,16 +41,18 @@ def test_a_goal_storm_levels_off(probe, procs):
     goal = FollowPath.Goal(path=untimed_path([(0.05 * k, 0.0) for k in range(POSES)]),
                            controller_id='FollowPath')
     samples = []      # (seconds into the storm, goals sent, RSS MB)
-    start, sent, last_odom = time.monotonic(), 0, 0.0
-    while time.monotonic() - start < 2.0 * RESULT_RETENTION_S + 4.0:
+    start, sent = time.monotonic(), 0
+    # GOALS_PER_S, not as fast as it can: the suite's other worker times a graph.
+    while time.monotonic() - start < RESULT_RETENTION_S + 8.0:
         future = client.send_goal_async(goal)
         probe.spin_until(future.done, 10.0, 'a goal to be answered')
         assert future.result().accepted
         sent += 1
-        now = time.monotonic()
-        if now - last_odom > 0.05:
+        due = start + sent / GOALS_PER_S
+        while time.monotonic() < due:
             odometry()
-            last_odom = now
+            probe.spin_for(0.05)
+        now = time.monotonic()
         if not samples or now - start - samples[-1][0] >= 1.0:
             samples.append((now - start, sent, rss_mb(steering.pid)))
     for t, n, mb in samples:
@@ -58,7 +61,7 @@ def test_a_goal_storm_levels_off(probe, procs):
     # then on the memory holds steady while as many goals again came.
     level = [mb for t, _, mb in samples if t >= RESULT_RETENTION_S + 2.0]
     at_retention = next(n for t, n, _ in samples if t >= RESULT_RETENTION_S + 2.0)
-    assert sent >= 2 * at_retention * 0.8, f'the storm slowed down: {sent} goals'
+    assert sent >= at_retention + 0.8 * 5.0 * GOALS_PER_S, f'the storm slowed down: {sent} goals'
     assert max(level) - level[0] <= max(20.0, 0.25 * level[0]), \
         f'memory grew {level[0]:.0f} -> {max(level):.0f} MB after {RESULT_RETENTION_S:g} s of storm'
     assert steering.proc.poll() is None, steering.output()

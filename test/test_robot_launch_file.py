@@ -2,6 +2,7 @@
 stand-ins of test_launch_file.py; its geometry and joints are required, each
 argument is checked, and the three nodes it plans drive a base over DDS."""
 import math
+import time
 
 import pytest
 from nav_msgs.msg import Odometry, Path
@@ -74,8 +75,15 @@ def test_the_planned_nodes_drive_a_base(probe, procs, tmp_path):
     truth = probe.subscribe(Odometry, 'ground_truth/odom')
     path = probe.publisher(Path, 'reference_path', PATH_QOS)
     probe.spin_until(lambda: path.get_subscription_count() > 0 and truth, 60.0, 'the nodes')
-    probe.spin_for(1.0)
-    path.publish(untimed_path([(0.05 * k, 0.0) for k in range(21)]))
+    # Sent again every 2 s until the base moves: an untimed path is refused while
+    # the steering has no odometry yet, which on a loaded machine can take seconds.
+    deadline = time.monotonic() + 30.0
+    while truth[-1].pose.pose.position.x < 0.02:
+        assert time.monotonic() < deadline, 'the base never started on the path'
+        path.publish(untimed_path([(0.05 * k, 0.0) for k in range(21)]))
+        resend = time.monotonic() + 2.0
+        while time.monotonic() < resend and truth[-1].pose.pose.position.x < 0.02:
+            probe.spin_for(0.05)
     probe.spin_until(lambda: truth[-1].pose.pose.position.x > 0.8, 30.0, 'the base to drive 0.8 m')
     assert max(abs(m.pose.pose.position.y) for m in truth) < 0.05
     assert all(math.isfinite(m.pose.pose.position.x) for m in truth)
