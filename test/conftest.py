@@ -76,6 +76,16 @@ TIMED_GRAPH_MODULES = {
     'test_velocity_controller_node.py',
 }
 
+# The other worker's longest modules, seconds measured by --durations in one
+# process: sent first (scripts/test keeps this order, --no-loadscope-reorder),
+# so that the graph group's worker finds only short ones left when it is done.
+LONG_MODULES = {
+    'test_bag_fuzz.py': 53, 'test_batch_sim.py': 43, 'test_identification.py': 36,
+    'test_goal_storm.py': 23, 'test_metrics_regression.py': 25, 'test_bad_parameters.py': 19,
+    'test_tuning.py': 18, 'test_calibration.py': 17, 'test_nearest.py': 15, 'test_bench.py': 12,
+    'test_identify_command.py': 12, 'test_bag_cli_errors.py': 10, 'test_colcon_build.py': 9,
+}
+
 GUARD = 'fast tier: starts '  # every skip reason of the guard begins so
 
 
@@ -121,6 +131,9 @@ def pytest_collection_modifyitems(config, items):
         module = _module(item.nodeid)
         item.add_marker(pytest.mark.xdist_group('graph' if module in TIMED_GRAPH_MODULES
                                                 else module))
+    # The graph group first, then the other modules longest first (stable otherwise).
+    items.sort(key=lambda item: (_module(item.nodeid) not in TIMED_GRAPH_MODULES,
+                                 -LONG_MODULES.get(_module(item.nodeid), 0)))
     tiers = config.pluginmanager.get_plugin('hfuzzy_tiers')
     if tiers:
         tiers.select(config, items)

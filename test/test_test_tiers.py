@@ -9,7 +9,7 @@ import sys
 
 import pytest
 
-from conftest import GUARD, PROCESS_MODULES, ROOT, SLOW, TIMED_GRAPH_MODULES
+from conftest import GUARD, LONG_MODULES, PROCESS_MODULES, ROOT, SLOW, TIMED_GRAPH_MODULES
 
 TEST = ROOT / 'test'
 
@@ -35,8 +35,10 @@ def test_the_lists_name_modules_and_tests_that_exist():
             f'SLOW in test/conftest.py: {module} has no test {test}'
         assert reason.strip(), f'SLOW in test/conftest.py: {key} needs its measured reason'
     assert not {k.partition('::')[0] for k in SLOW} & PROCESS_MODULES
-    missing = sorted(m for m in TIMED_GRAPH_MODULES if not (TEST / m).is_file())
-    assert not missing, f'TIMED_GRAPH_MODULES in test/conftest.py lists modules that are gone: {missing}'
+    for name, listed in (('TIMED_GRAPH_MODULES', TIMED_GRAPH_MODULES), ('LONG_MODULES', LONG_MODULES)):
+        missing = sorted(m for m in listed if not (TEST / m).is_file())
+        assert not missing, f'{name} in test/conftest.py lists modules that are gone: {missing}'
+    assert not set(LONG_MODULES) & TIMED_GRAPH_MODULES
 
 
 def test_every_listed_module_starts_a_process_in_every_test():
