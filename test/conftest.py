@@ -126,14 +126,16 @@ def pytest_collection_modifyitems(config, items):
         reason = _slow_reason(item)
         if reason:
             item.add_marker(pytest.mark.slow(reason=reason))
-        if _module(item.nodeid) in PROCESS_MODULES:
-            item.add_marker(pytest.mark.processes)
         module = _module(item.nodeid)
+        if module in PROCESS_MODULES:
+            item.add_marker(pytest.mark.processes)
         item.add_marker(pytest.mark.xdist_group('graph' if module in TIMED_GRAPH_MODULES
                                                 else module))
-    # The graph group first, then the other modules longest first (stable otherwise).
-    items.sort(key=lambda item: (_module(item.nodeid) not in TIMED_GRAPH_MODULES,
-                                 -LONG_MODULES.get(_module(item.nodeid), 0)))
+
+    def order(item):     # the graph group first, then the other modules longest first
+        module = _module(item.nodeid)
+        return module not in TIMED_GRAPH_MODULES, -LONG_MODULES.get(module, 0)
+    items.sort(key=order)   # stable: a module's tests keep their order
     tiers = config.pluginmanager.get_plugin('hfuzzy_tiers')
     if tiers:
         tiers.select(config, items)
