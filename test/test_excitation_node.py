@@ -121,12 +121,15 @@ def test_sigint_sends_zero_before_the_node_exits(probe, procs):
     try:
         t0 = time.monotonic()
         node.proc.send_signal(signal.SIGINT)
+        time.sleep(0.02)
+        if node.proc.poll() is None:
+            node.proc.send_signal(signal.SIGINT)   # Ctrl-C under ros2 launch: two of them
         probe.spin_until(lambda: volts.first_zero_after(t0) is not None, 5.0, 'a 0 V message')
         probe.spin_until(lambda: node.proc.poll() is not None, 10.0, 'the node to exit')
         probe.spin_for(0.2)
         assert volts.items[-1][1] == [0.0, 0.0]
         report('SIGINT', volts.first_zero_after(t0) - t0)
-        assert node.proc.returncode == 0, node.output()
+        assert node.proc.returncode == 0 and 'Traceback' not in node.output(), node.output()
     finally:
         enc.stop()
 

@@ -1,9 +1,15 @@
 """Short launches in a row all end with exit 0: a SIGINT landing inside
-rclpy's message take no longer fails the run (scripts/launch-soak runs 50)."""
+rclpy's message take no longer fails the run (scripts/launch-soak runs 50),
+and a second SIGINT during the cleanup (Ctrl-C under `ros2 launch`: the
+terminal's and then launch's own) does not break it."""
+import signal
 import subprocess
 import sys
+import time
 
-from ros_harness import ROOT
+import pytest
+
+from ros_harness import ROOT, NodeProc
 
 RUNS = 2   # a smoke check: the race itself is forced deterministically below
 RACE = """
@@ -22,6 +28,27 @@ rclpy.spin = spin
 sys.exit(common.run(PathPublisherNode, ['x']))
 """
 
+TWO_SIGINTS = """
+import os, signal, sys, time
+import rclpy
+from hfuzzy_nav.ros import common
+from hfuzzy_nav.ros.path_publisher import PathPublisherNode
+
+def spin(node):
+    os.kill(os.getpid(), signal.SIGINT)    # the terminal's
+    time.sleep(1.0)
+
+def destroy_node(self, destroy=PathPublisherNode.destroy_node):
+    os.kill(os.getpid(), signal.SIGINT)    # ros2 launch's, during the cleanup
+    time.sleep(0.2)
+    destroy(self)
+    print('destroyed', flush=True)
+
+rclpy.spin = spin
+PathPublisherNode.destroy_node = destroy_node
+sys.exit(common.run(PathPublisherNode, ['x']))
+"""
+
 
 def race(kind):
     return subprocess.run([sys.executable, '-c', RACE, kind], capture_output=True, text=True,
@@ -36,6 +63,29 @@ def test_the_race_after_a_stop_signal_is_a_clean_exit():
 def test_the_same_error_without_a_stop_signal_is_not_hidden():
     out = race('none')
     assert out.returncode != 0 and 'RuntimeError' in out.stderr, out.stderr
+
+
+def test_a_second_sigint_during_the_cleanup_does_not_break_it():
+    out = subprocess.run([sys.executable, '-c', TWO_SIGINTS], capture_output=True, text=True,
+                         cwd=ROOT, timeout=60)
+    assert out.returncode == 0 and 'destroyed' in out.stdout, out.stderr
+    assert 'Traceback' not in out.stderr, out.stderr
+
+
+@pytest.mark.parametrize('gap_s', [0.01, 0.02, 0.04])
+def test_a_second_sigint_while_the_node_exits_does_not_kill_it(gap_s, tmp_path):
+    # 20 ms after the first, the node is tearing DDS down, past its cleanup:
+    # this killed it with SIGINT (exit -2) before its handlers stayed ignoring.
+    node = NodeProc('hfuzzy_nav.ros.odometry', log_dir=tmp_path)
+    try:
+        time.sleep(2.5)
+        assert node.proc.poll() is None, node.output()
+        node.proc.send_signal(signal.SIGINT)
+        time.sleep(gap_s)
+        node.proc.send_signal(signal.SIGINT)
+        assert node.wait(15) == 0, node.output()
+    finally:
+        node.stop()
 
 
 def test_short_launches_in_a_row_all_end_cleanly(tmp_path):

@@ -242,12 +242,15 @@ def within(limit, *values):
 def _catch_stop_signals():
     """A list that gets each SIGINT, SIGTERM or SIGHUP received. Installed before
     rclpy.init, so rclpy's own handlers (which shut the context down) chain to
-    these: SIGINT and SIGHUP raise KeyboardInterrupt, SIGTERM is only noted."""
+    these: SIGINT and SIGHUP raise KeyboardInterrupt, SIGTERM is only noted.
+    Only the first one interrupts: a Ctrl-C reaches the nodes both from the
+    terminal and from `ros2 launch`, and the second must not break the cleanup."""
     seen = []
 
     def interrupt(signum, _frame):
         seen.append(signum)
-        raise KeyboardInterrupt
+        if len(seen) == 1:
+            raise KeyboardInterrupt
 
     signal.signal(signal.SIGINT, interrupt)
     signal.signal(signal.SIGHUP, interrupt)   # a closed terminal: stop cleanly, bags finished
@@ -311,4 +314,8 @@ def run(node_class, args=None):
             node.destroy_node()
         if rclpy.ok():
             rclpy.try_shutdown()
+        # Nothing is left to stop: a late Ctrl-C must not kill the exit itself
+        # (Python resets its own handlers to the default while it finalises).
+        for sig in (signal.SIGINT, signal.SIGHUP, signal.SIGTERM):
+            signal.signal(sig, signal.SIG_IGN)
     return code

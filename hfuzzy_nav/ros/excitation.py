@@ -72,8 +72,14 @@ class ExcitationNode(HfuzzyNode):
     def _take_stop_signals(self):
         """SIGINT, SIGTERM and SIGHUP end the spin with the context still up, so
         finalise() can still publish 0 V: Python's handlers replace rclpy's
-        (which would shut the context down first) and chain to run()'s."""
+        (which would shut the context down first) and chain to run()'s. Only
+        the first interrupts: a second must not break the 0 V of finalise()."""
+        seen = []
+
         def stop(signum, frame, previous):
+            seen.append(signum)
+            if len(seen) > 1:
+                return
             self.get_logger().info(f'signal {signum}: 0 V and stopping')
             if callable(previous):
                 try:
