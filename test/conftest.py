@@ -43,6 +43,7 @@ PROCESS_MODULES = {
     'test_namespaces.py',
     'test_odometry_node.py',
     'test_player.py',
+    'test_raw_take.py',
     'test_recorded_run.py',
     'test_shared_graph.py',
     'test_shutdown_race.py',

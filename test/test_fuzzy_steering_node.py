@@ -186,12 +186,14 @@ time.sleep(3.0)
 def test_an_oversized_path_is_refused_from_its_length_and_the_commands_go_on(probe, procs,
                                                                             steering):
     """1,000,000 poses (72 MB, from a process of its own) while a path is followed:
-    refused from its pose count without being deserialized (that took 15.6 s),
-    the path followed on. The longest gap between commands is bounded at 1 s
-    here: what remains (0.16-0.4 s measured) is rclpy copying the 72 MB into
-    Python with the GIL held, before any of this package's code runs. (A
-    PoseStamped with an empty frame is 72 bytes, a multiple of the CDR
-    alignment, so the poses repeat byte for byte.)"""
+    refused from its pose count without being deserialized (that took 15.6 s)
+    or copied into Python (rclpy's take held the GIL for 0.14 s: the path is
+    taken off the executor's thread, ros/raw_take.py), the path followed on.
+    The longest gap between commands measured 0.07-0.13 s in a row of runs
+    (0.16-0.41 s with rclpy's take): what is left is the 2 cores shared with
+    the publisher and DDS reassembling the 72 MB. The bound here is 0.5 s,
+    for a loaded machine. (A PoseStamped with an empty frame is 72 bytes, a
+    multiple of the CDR alignment, so the poses repeat byte for byte.)"""
     import subprocess
     import sys
     cmds, odom, path, _ = steering
@@ -213,6 +215,6 @@ def test_an_oversized_path_is_refused_from_its_length_and_the_commands_go_on(pro
     during = [t for t, _ in arrivals if t >= t0]
     gaps = [b - a for a, b in zip(during, during[1:])]
     print(f'longest cmd_vel gap while refused: {max(gaps):.3f} s')
-    assert during and max(gaps) < 1.0, f'longest cmd_vel gap {max(gaps):.3f} s'
+    assert during and max(gaps) < 0.5, f'longest cmd_vel gap {max(gaps):.3f} s'
     assert arrivals[-1][1] > 0.3, 'the path followed was stopped'
     assert 'refused: 1000000 poses, more than max_path_poses 100000' in procs[0].output()

@@ -40,6 +40,7 @@ from hfuzzy_nav.ros.conversions import (MAX_COORDINATE_M, path_arrays, path_pose
 from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.parameters import accept
 from hfuzzy_nav.ros.preset_parameters import PresetParameters
+from hfuzzy_nav.ros.raw_take import RawTake
 from hfuzzy_nav.ros.qos import CONTROL_QOS, LATCHED_QOS, PATH_QOS, SENSOR_QOS, TF_QOS, TF_STATIC_QOS
 from hfuzzy_nav.ros.transforms import TFMessage, EdgeListener, TransformMissing
 
@@ -80,12 +81,16 @@ class FuzzySteeringNode(HfuzzyNode):
         # a bag needs to compare the run against.
         self.followed_pub = self.create_publisher(Path, 'followed_path', LATCHED_QOS)
         quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
-        # Raw: a path is refused from its length before it is deserialized.
-        self.create_subscription(Path, 'reference_path', lambda m: self.on_raw_path(m, 'latched'),
-                                 LATCHED_QOS, event_callbacks=quiet,    # volatile publishers: the other one
-                                 raw=True)
-        self.create_subscription(Path, 'reference_path', lambda m: self.on_raw_path(m, 'volatile'),
-                                 PATH_QOS, raw=True)
+        # Raw, and taken off the executor's thread: a path is refused from its
+        # length before it is copied or deserialized, and a huge one never
+        # holds up the commands (ros/raw_take.py).
+        self.path_takes = [
+            RawTake(self, Path, 'reference_path', LATCHED_QOS,
+                    lambda raw, head, length: self.on_raw_path(raw, head, length, 'latched'),
+                    self.admit_path, event_callbacks=quiet),   # volatile publishers: the other one
+            RawTake(self, Path, 'reference_path', PATH_QOS,
+                    lambda raw, head, length: self.on_raw_path(raw, head, length, 'volatile'),
+                    self.admit_path)]
         self.watch_input(Odometry, 'odom', self.on_odom, SENSOR_QOS, stops=True)
         self.watch_input(Twist, 'cmd_vel_in', self.on_cmd_in, CONTROL_QOS, stops=True)
         if TFMessage is not None:
@@ -127,20 +132,31 @@ class FuzzySteeringNode(HfuzzyNode):
 
     # -- paths --------------------------------------------------------------
 
-    def on_raw_path(self, raw, via):
-        """A serialized Path: refused from its pose count when too long (in
-        microseconds: the current reference goes on), else deserialized."""
+    def finalise(self):
+        for take in self.path_takes:
+            take.stop()
+        super().finalise()
+
+    def admit_path(self, head, _length):
+        """On the taker thread, from the first bytes: whether to copy the whole path."""
+        return path_pose_count(head) <= self.p['max_path_poses']
+
+    def on_raw_path(self, raw, head, length, via):
+        """A serialized Path (`raw`; None when admit_path refused it, `head` its
+        first bytes): refused from its pose count when too long (the current
+        reference goes on), else deserialized."""
         now = time.monotonic()
+        key = raw if raw is not None else (head, length)
         self.recent_paths = [r for r in self.recent_paths if now - r[2] < DUPLICATE_WINDOW_S]
-        if any(v != via and raw == m for m, v, _ in self.recent_paths):
+        if any(v != via and key == m for m, v, _ in self.recent_paths):
             return        # a transient-local publisher's path, on the other subscription too
-        self.recent_paths.append((raw, via, now))
+        self.recent_paths.append((key, via, now))
         try:
-            count = path_pose_count(raw)
+            count = path_pose_count(head)
         except ValueError as exc:
             self.drop('reference_path', str(exc))
             return
-        if count > self.p['max_path_poses']:
+        if raw is None or count > self.p['max_path_poses']:
             self.get_logger().error(f'reference path refused: {count} poses, more than '
                                     f"max_path_poses {self.p['max_path_poses']}",
                                     throttle_duration_sec=1.0)

@@ -1,0 +1,73 @@
+"""ros/raw_take.py over DDS in this process: admitted messages arrive whole on
+the executor, refused ones as their head only; and while a 72 MB message is
+taken, the executor's timer runs on, where rclpy's own raw take stops it
+(both measured in one run, compared as a ratio)."""
+import subprocess
+import sys
+import time
+
+import rclpy
+from nav_msgs.msg import Path
+
+from hfuzzy_nav.ros.conversions import path_pose_count
+from hfuzzy_nav.ros.qos import PATH_QOS
+from hfuzzy_nav.ros.raw_take import HEAD_BYTES, RawTake
+from test_fuzzy_steering_node import PUBLISH_OVERSIZED
+from untimed_paths import s_curve_points, untimed_path
+
+
+def test_admitted_messages_arrive_whole_and_refused_ones_as_their_head(probe):
+    got = []
+    take = RawTake(probe.node, Path, 'raw_take_small', PATH_QOS,
+                   lambda raw, head, length: got.append((raw, head, length)),
+                   lambda head, _length: path_pose_count(head) <= 10)
+    try:
+        assert take.gil_free   # the rcl libraries are reachable here
+        pub = probe.publisher(Path, 'raw_take_small', PATH_QOS)
+        probe.spin_until(lambda: pub.get_subscription_count() > 0, 20.0, 'the subscription')
+        points = s_curve_points()
+        short, long = untimed_path(points[:5]), untimed_path(points)
+        pub.publish(short)     # one at a time: PATH_QOS keeps the last only
+        probe.spin_until(lambda: len(got) == 1, 10.0, 'the short path')
+        pub.publish(long)
+        probe.spin_until(lambda: len(got) == 2, 10.0, 'the long path')
+    finally:
+        take.stop()
+    (raw, head, length), (refused, long_head, long_length) = got
+    assert raw is not None and len(raw) == length and raw.startswith(head)
+    assert path_pose_count(raw) == 5
+    assert refused is None and len(long_head) == HEAD_BYTES < long_length
+    assert path_pose_count(long_head) == len(points) > 10
+
+
+def timer_gap_while_72_mb_arrive(probe, subscribe):
+    """The longest gap of a 20 ms timer of the probe while a 72 MB path is
+    published to 'raw_take_huge' and taken by what `subscribe(topic, callback)` makes."""
+    ticks, got = [], []
+    timer = probe.node.create_timer(0.02, lambda: ticks.append(time.monotonic()))
+    handle = subscribe('raw_take_huge', lambda *args: got.append(time.monotonic()))
+    publisher = subprocess.Popen([sys.executable, '-c', PUBLISH_OVERSIZED, '1000000',
+                                  '--ros-args', '-r', 'reference_path:=raw_take_huge'],
+                                 stdout=subprocess.PIPE, text=True)
+    try:
+        assert publisher.stdout.readline().strip() == 'publishing'
+        probe.spin_until(lambda: got, 20.0, 'the 72 MB path')
+        probe.spin_for(0.3)
+    finally:
+        publisher.kill()
+        publisher.wait(10)
+        probe.node.destroy_timer(timer)
+    window = [t for t in ticks if got[0] - 2.0 <= t <= got[0] + 0.3]
+    return max(b - a for a, b in zip(window, window[1:])), handle
+
+
+def test_a_huge_take_leaves_the_executor_running(probe):
+    rclpy_gap, sub = timer_gap_while_72_mb_arrive(probe, lambda topic, cb: (
+        probe.node.create_subscription(Path, topic, cb, PATH_QOS, raw=True)))
+    probe.node.destroy_subscription(sub)
+    take_gap, take = timer_gap_while_72_mb_arrive(probe, lambda topic, cb: RawTake(
+        probe.node, Path, topic, PATH_QOS, cb, lambda head, _length: False))
+    take.stop()
+    print(f'\nlongest 20 ms timer gap while 72 MB are taken: rclpy {rclpy_gap:.3f} s, '
+          f'RawTake {take_gap:.3f} s')
+    assert take_gap < 0.5 * rclpy_gap, (take_gap, rclpy_gap)
