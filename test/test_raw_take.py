@@ -71,3 +71,27 @@ def test_a_huge_take_leaves_the_executor_running(probe):
     print(f'\nlongest 20 ms timer gap while 72 MB are taken: rclpy {rclpy_gap:.3f} s, '
           f'RawTake {take_gap:.3f} s')
     assert take_gap < 0.5 * rclpy_gap, (take_gap, rclpy_gap)
+
+
+def test_without_the_rcl_libraries_it_is_rclpys_raw_take_with_the_same_callback(probe,
+                                                                              monkeypatch):
+    from hfuzzy_nav.ros import raw_take
+
+    def unreachable():
+        raise OSError('librcl.so: cannot open shared object file')
+    monkeypatch.setattr(raw_take, '_libraries', unreachable)
+    got = []
+    take = RawTake(probe.node, Path, 'raw_take_fallback', PATH_QOS,
+                   lambda raw, head, length: got.append((raw, head, length)),
+                   lambda head, _length: path_pose_count(head) <= 10)
+    assert not take.gil_free
+    pub = probe.publisher(Path, 'raw_take_fallback', PATH_QOS)
+    probe.spin_until(lambda: pub.get_subscription_count() > 0, 20.0, 'the subscription')
+    points = s_curve_points()
+    pub.publish(untimed_path(points[:5]))
+    probe.spin_until(lambda: len(got) == 1, 10.0, 'the short path')
+    pub.publish(untimed_path(points))
+    probe.spin_until(lambda: len(got) == 2, 10.0, 'the long path')
+    take.stop()
+    assert path_pose_count(got[0][0]) == 5 and got[1][0] is None
+    assert path_pose_count(got[1][1]) == len(points)
