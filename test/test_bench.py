@@ -43,3 +43,22 @@ def test_bench_compute_writes_its_figures(tmp_path):
     assert all(r > 0 for r in figures['batch_sim_real_time_factor'].values())
     assert figures['fs_scalar_us'] > 0 and figures['speedup_vs_simpful'] > 1
     assert 'targets:' in out.stdout and (tmp_path / 'c.txt').is_file()
+
+
+def test_the_fault_table_says_what_each_kind_of_case_measured():
+    from hfuzzy_nav.studies.faults import format_rows
+    rows = [{'fault': 'odometry killed (SIGKILL)', 'reaction': 'r1', 'time_to_0V_s': 0.31,
+             'distance_after_m': 0.33},
+            {'fault': 'path_publisher killed (SIGKILL)', 'reaction': 'r2', 'time_to_0V_s': None,
+             'distance_after_m': 1.42},
+            {'fault': 'launcher sent SIGTERM', 'reaction': 'r3', 'time_to_all_stopped_s': 0.36,
+             'distance_after_m': 0.0},
+            {'fault': 'a huge path', 'reaction': 'r4', 'longest_cmd_vel_gap_s': 0.12,
+             'longest_cmd_vel_gap_before_s': 0.02, 'refused': True, 'still_tracking': False,
+             'distance_after_m': None}]
+    lines = format_rows(rows).splitlines()
+    assert lines[2] == '| odometry killed (SIGKILL) | r1 | 0 V after 0.31 s | 0.33 m |'
+    assert '| no stop: still tracking | 1.42 m |' in lines[3]
+    assert '| all nodes gone after 0.36 s | 0.00 m |' in lines[4]
+    assert lines[5] == ('| a huge path | r4 | longest cmd_vel gap 0.12 s (0.02 s in the 3 s '
+                        'before); refused, NOT tracking | n/a |')

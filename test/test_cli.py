@@ -250,3 +250,12 @@ def test_valid_ros_domain_ids():
     from hfuzzy_nav.ros.graph import domain_id_problem
     assert all(domain_id_problem(env) is None for env in
                ({}, {'ROS_DOMAIN_ID': ''}, {'ROS_DOMAIN_ID': '0'}, {'ROS_DOMAIN_ID': '232'}))
+
+
+def test_the_console_script_is_where_the_readme_calls_it():
+    # .venv/bin/hfuzzy-nav: an editable install by `setup.py develop` would put it
+    # where setup.cfg tells colcon instead (lib/hfuzzy_nav); scripts/setup-venv uses PEP 517.
+    script = Path(sys.executable).parent / 'hfuzzy-nav'
+    assert script.is_file(), f'{script} is missing: scripts/setup-venv should install it'
+    out = subprocess.run([str(script), '--help'], capture_output=True, text=True, timeout=60)
+    assert out.returncode == 0 and 'launch' in out.stdout, out.stderr

@@ -157,30 +157,6 @@ def test_nan_odometry_is_dropped(probe, steering):
     assert all(math.isfinite(c.linear.x) and math.isfinite(c.angular.z) for c in cmds)
 
 
-PUBLISH_OVERSIZED = """
-import struct, sys, time
-import rclpy
-from geometry_msgs.msg import PoseStamped
-from nav_msgs.msg import Path
-from rclpy.serialization import serialize_message
-poses = int(sys.argv[1])
-one = Path()
-one.header.frame_id = 'odom'
-one.poses = [PoseStamped()]
-raw = serialize_message(one)
-at = 4 + 8 + 4 + 8          # encapsulation, stamp, 'odom' with its length and NUL, padded
-assert struct.unpack_from('<I', raw, at)[0] == 1 and len(raw) - at - 4 == 72
-huge = raw[:at] + struct.pack('<I', poses) + raw[at + 4:] * poses
-rclpy.init()
-node = rclpy.create_node('oversized_path')
-pub = node.create_publisher(Path, 'reference_path', 1)
-while pub.get_subscription_count() == 0:
-    rclpy.spin_once(node, timeout_sec=0.05)
-time.sleep(0.5)
-print('publishing', flush=True)
-pub.publish(huge)
-time.sleep(3.0)
-"""
 
 
 def test_an_oversized_path_is_refused_from_its_length_and_the_commands_go_on(probe, procs,
@@ -192,10 +168,10 @@ def test_an_oversized_path_is_refused_from_its_length_and_the_commands_go_on(pro
     The longest gap between commands measured 0.07-0.13 s in a row of runs
     (0.16-0.41 s with rclpy's take): what is left is the 2 cores shared with
     the publisher and DDS reassembling the 72 MB. The bound here is 0.5 s,
-    for a loaded machine. (A PoseStamped with an empty frame is 72 bytes, a
-    multiple of the CDR alignment, so the poses repeat byte for byte.)"""
+    for a loaded machine. The publisher: studies/faults.py's."""
     import subprocess
     import sys
+    from hfuzzy_nav.studies.faults import HUGE_PATH_PUBLISHER
     cmds, odom, path, _ = steering
     arrivals = []
     probe.node.create_subscription(Twist, 'cmd_vel', lambda m: arrivals.append(
@@ -203,7 +179,7 @@ def test_an_oversized_path_is_refused_from_its_length_and_the_commands_go_on(pro
     publish_odom(probe, odom)
     path.publish(straight_path(now_s(probe) - 2.0))
     probe.spin_until(lambda: cmds and cmds[-1].linear.x > 0.3, 20.0, 'a tracking command')
-    publisher = subprocess.Popen([sys.executable, '-c', PUBLISH_OVERSIZED, '1000000'],
+    publisher = subprocess.Popen([sys.executable, '-c', HUGE_PATH_PUBLISHER, '1000000'],
                                  stdout=subprocess.PIPE, text=True)
     try:
         assert publisher.stdout.readline().strip() == 'publishing'

@@ -12,7 +12,7 @@ from nav_msgs.msg import Path
 from hfuzzy_nav.ros.conversions import path_pose_count
 from hfuzzy_nav.ros.qos import PATH_QOS
 from hfuzzy_nav.ros.raw_take import HEAD_BYTES, RawTake
-from test_fuzzy_steering_node import PUBLISH_OVERSIZED
+from hfuzzy_nav.studies.faults import HUGE_PATH_PUBLISHER
 from untimed_paths import s_curve_points, untimed_path
 
 
@@ -46,12 +46,12 @@ def timer_gap_while_72_mb_arrive(probe, subscribe):
     ticks, got = [], []
     timer = probe.node.create_timer(0.02, lambda: ticks.append(time.monotonic()))
     handle = subscribe('raw_take_huge', lambda *args: got.append(time.monotonic()))
-    publisher = subprocess.Popen([sys.executable, '-c', PUBLISH_OVERSIZED, '1000000',
+    publisher = subprocess.Popen([sys.executable, '-c', HUGE_PATH_PUBLISHER, '1000000',
                                   '--ros-args', '-r', 'reference_path:=raw_take_huge'],
                                  stdout=subprocess.PIPE, text=True)
     try:
         assert publisher.stdout.readline().strip() == 'publishing'
-        probe.spin_until(lambda: got, 20.0, 'the 72 MB path')
+        probe.spin_until(lambda: got, 20.0, f'the 72 MB path (publisher exit {publisher.poll()})')
         probe.spin_for(0.3)
     finally:
         publisher.kill()

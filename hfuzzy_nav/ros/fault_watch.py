@@ -32,6 +32,7 @@ class Watch(GuardedNode):
         self.supply_V = supply_V
         self.lock = threading.Lock()
         self.truth, self.applied, self.commanded = [], [], []
+        self.cmd_times = []    # arrival of each of the graph's own cmd_vel
         self.bad, self.seen = {}, {}
         self.injecting = False
         self.injected = 0
@@ -74,6 +75,8 @@ class Watch(GuardedNode):
     def on_cmd(self, msg):
         if msg.linear.y == 1.0:   # the mark of an injected command
             return
+        with self.lock:
+            self.cmd_times.append(time.monotonic())
         self.count('cmd_vel', -LIMITS['max_speed_mps'] <= msg.linear.x <= LIMITS['max_speed_mps']
                    and -LIMITS['max_rate_radps'] <= msg.angular.z <= LIMITS['max_rate_radps'])
 
@@ -157,6 +160,12 @@ class Watch(GuardedNode):
         with self.lock:
             pts = [(x, y) for t, x, y, _ in self.truth if t >= t0]
         return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(pts, pts[1:]))
+
+    def longest_cmd_gap(self, t0, t1=math.inf):
+        """The longest wall time between two cmd_vel messages from t0 to t1 (None: under two)."""
+        with self.lock:
+            times = [t for t in self.cmd_times if t0 <= t <= t1]
+        return max((b - a for a, b in zip(times, times[1:])), default=None)
 
     def zero_since(self, t0, series):
         """Wall seconds from t0 to the first sample of `series` from which 0 V holds to the end."""

@@ -14,6 +14,7 @@ import sys
 import tempfile
 import threading
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import rclpy
@@ -58,10 +59,10 @@ def wait_for(condition, timeout_s, what):
         time.sleep(0.02)
 
 
-def node_fault(victim, log_dir, twin=False):
-    """Kill `victim` (SIGKILL) while the robot tracks the S-curve; returns a row.
-    With `twin`, a second publisher republishes the last joint_states from 1 s
-    before the kill on (a dead driver's twin)."""
+@contextmanager
+def tracking_graph(log_dir):
+    """(the node processes by name, the watch) of the S-curve's graph, once the
+    robot is under way; every process stopped at the end."""
     log_dir = Path(log_dir)
     log_dir.mkdir(parents=True, exist_ok=True)
     args = graph.GraphArgs(min_subscribers=1)   # the steering
@@ -78,6 +79,75 @@ def node_fault(victim, log_dir, twin=False):
         watch = observer.watch
         wait_for(lambda: watch.speed() > MOVING_MPS, 60.0, 'the robot to move')
         time.sleep(0.5)
+        yield procs, watch
+    finally:
+        stop_processes(list(procs.values()))
+        observer.close()
+
+
+# A nav_msgs/Path of argv[1] poses, built as bytes (a PoseStamped with an empty
+# frame is 72 bytes, a multiple of the CDR alignment, so the poses repeat byte
+# for byte) and published once on reference_path from a process of its own,
+# which waits for a kill.
+HUGE_PATH_PUBLISHER = """
+import struct, sys, time
+import rclpy
+from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Path
+from rclpy.serialization import serialize_message
+poses = int(sys.argv[1])
+one = Path()
+one.header.frame_id = 'odom'
+one.poses = [PoseStamped()]
+raw = serialize_message(one)
+at = 4 + 8 + 4 + 8          # encapsulation, stamp, 'odom' with its length and NUL, padded
+assert struct.unpack_from('<I', raw, at)[0] == 1 and len(raw) - at - 4 == 72
+huge = raw[:at] + struct.pack('<I', poses) + raw[at + 4:] * poses
+rclpy.init()
+node = rclpy.create_node('oversized_path')
+pub = node.create_publisher(Path, 'reference_path', 1)
+while pub.get_subscription_count() == 0:
+    rclpy.spin_once(node, timeout_sec=0.05)
+time.sleep(1.0)             # the reader's side of the match too, most times
+print('publishing', flush=True)
+pub.publish(huge)
+time.sleep(30.0)            # reliable: a reader that matched late gets it resent; killed once seen
+"""
+HUGE_PATH_POSES = 1_000_000
+
+
+def oversized_path(log_dir):
+    """A 1,000,000-pose path (72 MB) on reference_path while the robot tracks
+    the S-curve; returns a row with the longest gap between cmd_vel messages."""
+    with tracking_graph(log_dir) as (procs, watch):
+        quiet = time.monotonic()
+        time.sleep(OBSERVE_S)
+        usual = watch.longest_cmd_gap(quiet)     # the same graph without the fault
+        publisher = subprocess.Popen([sys.executable, '-c', HUGE_PATH_PUBLISHER,
+                                      str(HUGE_PATH_POSES)], stdout=subprocess.PIPE, text=True)
+        try:
+            if publisher.stdout.readline().strip() != 'publishing':
+                raise HfuzzyError('the path publisher did not start')
+            t0 = time.monotonic()
+            time.sleep(OBSERVE_S)
+        finally:
+            publisher.kill()
+            publisher.wait(10)
+        refused = 'refused: 1000000 poses' in procs['fuzzy_steering'].log_path.read_text(
+            errors='replace')
+        return {'fault': f'a {HUGE_PATH_POSES:,}-pose reference_path (72 MB) while tracking',
+                'longest_cmd_vel_gap_s': watch.longest_cmd_gap(t0), 'refused': refused,
+                'longest_cmd_vel_gap_before_s': usual,
+                'still_tracking': watch.speed() > MOVING_MPS, 'distance_after_m': None,
+                'reaction': 'refused from its pose count, taken off the executor thread: '
+                            'the path followed goes on'}
+
+
+def node_fault(victim, log_dir, twin=False):
+    """Kill `victim` (SIGKILL) while the robot tracks the S-curve; returns a row.
+    With `twin`, a second publisher republishes the last joint_states from 1 s
+    before the kill on (a dead driver's twin)."""
+    with tracking_graph(log_dir) as (procs, watch):
         if twin:
             watch.start_twin()
             time.sleep(1.0)
@@ -93,9 +163,6 @@ def node_fault(victim, log_dir, twin=False):
                 # with the plant dead there is no robot to move
                 'distance_after_m': None if victim == 'diff_drive_sim' else watch.distance_since(t0),
                 'reaction': REACTIONS['twin' if twin else victim]}
-    finally:
-        stop_processes(list(procs.values()))
-        observer.close()
 
 
 REACTIONS = {
@@ -213,6 +280,8 @@ def run_campaign(out_dir=None, progress=print):
     for sig in (signal.SIGKILL, signal.SIGTERM, signal.SIGHUP):
         progress(f'{signal.Signals(sig).name} to the launcher ...')
         rows.append(launcher_fault(sig, work / f'launcher_{sig}'))
+    progress(f'a {HUGE_PATH_POSES:,}-pose path while tracking ...')
+    rows.append(oversized_path(work / 'oversized_path'))
     progress('hostile inputs on every topic, and a fault-free run to compare ...')
     rows.append(topic_faults(work / 'topics'))
     return rows
@@ -226,6 +295,11 @@ def format_rows(rows):
         if 'time_to_0V_s' in r:
             measured = ('no stop: still tracking' if r['time_to_0V_s'] is None
                         else f"0 V after {num(r['time_to_0V_s'], 's')}")
+        elif 'longest_cmd_vel_gap_s' in r:
+            measured = (f"longest cmd_vel gap {num(r['longest_cmd_vel_gap_s'], 's')} "
+                        f"({num(r['longest_cmd_vel_gap_before_s'], 's')} in the {OBSERVE_S:g} s before); "
+                        f"{'refused' if r['refused'] else 'NOT refused'}, "
+                        f"{'still tracking' if r['still_tracking'] else 'NOT tracking'}")
         elif 'time_to_all_stopped_s' in r:
             measured = f"all nodes gone after {num(r['time_to_all_stopped_s'], 's')}"
         else:
