@@ -78,8 +78,10 @@ def test_a_second_sigint_while_the_node_exits_does_not_kill_it(gap_s, tmp_path):
     # this killed it with SIGINT (exit -2) before its handlers stayed ignoring.
     node = NodeProc('hfuzzy_nav.ros.odometry', log_dir=tmp_path)
     try:
-        time.sleep(2.5)
-        assert node.proc.poll() is None, node.output()
+        deadline = time.monotonic() + 30.0
+        while 'active' not in node.output():     # spinning, its handlers in place
+            assert node.proc.poll() is None and time.monotonic() < deadline, node.output()
+            time.sleep(0.05)
         node.proc.send_signal(signal.SIGINT)
         time.sleep(gap_s)
         node.proc.send_signal(signal.SIGINT)

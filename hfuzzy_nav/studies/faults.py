@@ -94,6 +94,7 @@ import struct, sys, time
 import rclpy
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
+from rclpy.event_handler import PublisherEventCallbacks
 from rclpy.serialization import serialize_message
 poses = int(sys.argv[1])
 one = Path()
@@ -105,7 +106,9 @@ assert struct.unpack_from('<I', raw, at)[0] == 1 and len(raw) - at - 4 == 72
 huge = raw[:at] + struct.pack('<I', poses) + raw[at + 4:] * poses
 rclpy.init()
 node = rclpy.create_node('oversized_path')
-pub = node.create_publisher(Path, 'reference_path', 1)
+# volatile: the steering's transient-local subscription does not match it (quietly)
+pub = node.create_publisher(Path, 'reference_path', 1, event_callbacks=PublisherEventCallbacks(
+    incompatible_qos=lambda _event: None))
 while pub.get_subscription_count() == 0:
     rclpy.spin_once(node, timeout_sec=0.05)
 time.sleep(1.0)             # the reader's side of the match too, most times
