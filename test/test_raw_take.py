@@ -31,9 +31,12 @@ def test_admitted_messages_arrive_whole_and_refused_ones_as_their_head(probe):
         probe.spin_until(lambda: len(got) == 1, 10.0, 'the short path')
         pub.publish(long)
         probe.spin_until(lambda: len(got) == 2, 10.0, 'the long path')
+        pub.publish(b'\x00\x01\x00\x00\x07')   # no Path: admit raises, and refuses it
+        probe.spin_until(lambda: len(got) == 3, 10.0, 'the malformed bytes')
     finally:
         take.stop()
-    (raw, head, length), (refused, long_head, long_length) = got
+    (raw, head, length), (refused, long_head, long_length), malformed = got[:3]
+    assert malformed == (None, b'\x00\x01\x00\x00\x07', 5)
     assert raw is not None and len(raw) == length and raw.startswith(head)
     assert path_pose_count(raw) == 5
     assert refused is None and len(long_head) == HEAD_BYTES < long_length

@@ -96,9 +96,15 @@ class RawTake:
             self.stopping.set()
             self.thread.join(5.0)
 
+    def _admits(self, head, length):
+        try:
+            return self.admit(head, length)
+        except Exception:  # noqa: BLE001 - the callback says why, from the head
+            return False
+
     def _on_executor_take(self, raw):
         head = raw[:HEAD_BYTES]
-        self.callback(raw if self.admit(head, len(raw)) else None, head, len(raw))
+        self.callback(raw if self._admits(head, len(raw)) else None, head, len(raw))
 
     def _deliver(self):
         while self.taken:
@@ -128,11 +134,7 @@ class RawTake:
                     continue
                 length = msg.buffer_length
                 head = ctypes.string_at(msg.buffer, min(length, HEAD_BYTES))
-                try:
-                    admitted = self.admit(head, length)
-                except Exception:  # noqa: BLE001 - the callback says why, from the head
-                    admitted = False
-                raw = ctypes.string_at(msg.buffer, length) if admitted else None
+                raw = ctypes.string_at(msg.buffer, length) if self._admits(head, length) else None
                 if msg.buffer_capacity > KEEP_BUFFER_BYTES:   # give the memory back
                     self.rcutils.rcutils_uint8_array_fini(ctypes.byref(msg))
                     self.rcutils.rcutils_uint8_array_init(ctypes.byref(msg), 0, ctypes.byref(alloc))
