@@ -242,10 +242,16 @@ def test_odometry_bridges_a_stall_of_any_length(probe, procs, stall_s):
         assert 'bridged' in odometry.output()
 
 
-def test_a_second_launch_on_the_same_domain_is_refused(probe, tmp_path):
+def test_a_second_launch_on_the_same_domain_is_refused(probe, procs, tmp_path):
     """A run's node names already on the domain: the second launch starts
-    nothing and says so in one line, naming the domain."""
+    nothing and says so in one line, naming the domain. A plant killed outright
+    before (its name lingers in discovery, a ghost, as after the tests above)
+    must not hide the live run of the same names."""
     from ros_harness import start_cli, wait_cli
+    procs.append(NodeProc(SIM, '-p', 'publish_clock:=false'))
+    probe.spin_until(lambda: ('diff_drive_sim', '/') in
+                     probe.node.get_node_names_and_namespaces(), 30.0, 'the plant')
+    os.kill(procs[-1].pid, signal.SIGKILL)
     first = start_cli('launch', 's_curve', '--duration', '30', '--log-dir', tmp_path / 'first')
     try:
         probe.spin_until(lambda: ('fuzzy_steering', '/') in

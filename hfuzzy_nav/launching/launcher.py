@@ -24,9 +24,11 @@ STARTUP_TIMEOUT_S = 60.0
 # Before it starts anything, the launcher looks for nodes of the same names on
 # its domain (another run). Measured from a fresh process under a loaded
 # machine: a running graph's topics show in 0.0-0.9 s, its node names in
-# 0.0-2.9 s. So it looks CLASH_CHECK_S, and up to CLASH_CONFIRM_S when one of
-# this run's topics is already there.
-CLASH_CHECK_S = 1.0
+# 0.0-2.9 s (NOTES: one discovery in three waits 2-2.5 s for the peer's
+# periodic announcement; a 1 s look missed a running graph in about one
+# test run of five). So it looks CLASH_CHECK_S, and up to CLASH_CONFIRM_S
+# when one of this run's topics is already there.
+CLASH_CHECK_S = 3.0
 CLASH_CONFIRM_S = 5.0
 ANSWER_TIMEOUT_S = 3.0      # a loaded node's parameter service, per clashing name
 STOP_TIMEOUT_S = 5.0
@@ -187,8 +189,8 @@ class Launch:
                 raise HfuzzyError(f'ROS domain {domain} already runs {", ".join(clash)}: another '
                                   'graph? Set ROS_DOMAIN_ID to a free domain, or give this run '
                                   '--namespace')
-            if ghosts and ghosts >= ours & present:
-                break                            # only the dead are here
+            # No early end when only ghosts are seen: a live run of the same names
+            # may not be discovered yet (a ghost's name hides its twin's answer).
             time.sleep(0.05)
 
     @staticmethod
