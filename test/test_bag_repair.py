@@ -159,4 +159,6 @@ def test_a_full_disk_stops_the_recording_cleanly_and_repair_recovers_it_elsewher
     assert (bag / 'full_0.mcap').stat().st_size > 0       # never emptied
     dest, counts, written = repair(bag, out=tmp_path / 'recovered')
     got = [int(decode(m).data[:6]) for m in BagReader(dest).messages(['/chatter'])]
+    print(f'\nfull disk (256 KiB): {len(got)} of 1000 messages of 2 KiB kept, 0 to '
+          f'{len(got) - 1} without a gap')
     assert written and len(got) > 20 and got == list(range(len(got)))

@@ -109,8 +109,9 @@ def ros2_env(workspace):
                         '(scripts/ros2-tools installs them from there; HFUZZY_ROS2_SOURCES '
                         'names another folder)')
         t0 = time.monotonic()
-        out = subprocess.run([str(ROOT / 'scripts' / 'ros2-tools'), str(JAZZY_SOURCES)],
-                             capture_output=True, text=True, timeout=600)
+        # Niced: its C++ build must not starve the timed graphs of the other worker.
+        out = subprocess.run(['nice', '-n', '15', str(ROOT / 'scripts' / 'ros2-tools'),
+                              str(JAZZY_SOURCES)], capture_output=True, text=True, timeout=600)
         assert out.returncode == 0, out.stdout + out.stderr
         print(f'\nscripts/ros2-tools: {time.monotonic() - t0:.1f} s')
         path = f'{TOOLS_SITE / "bin"}{os.pathsep}{venv / "bin"}{os.pathsep}{path}'
