@@ -210,8 +210,12 @@ def straight_goal(odom, length_m=0.6):
 
 def test_ros2_launch_drives_and_ros2_action_follows_a_path_and_ctrl_c_ends_all(
         ros2_env, probe, tmp_path):
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
     log_path = tmp_path / 'launch.log'
-    odom = probe.subscribe(Odometry, 'odom')
+    # The latest only: the probe does not spin while a ros2 command runs, and a
+    # deep queue would hand it odometry seconds old.
+    odom = probe.subscribe(Odometry, 'odom', QoSProfile(depth=1,
+                                                        reliability=ReliabilityPolicy.BEST_EFFORT))
     launch = start_ros2(ros2_env, log_path, 'launch', 'hfuzzy_nav', 'sim.launch.py')
     try:
         names = {f'/{entry.name}' for entry in NODES if entry.name in
@@ -234,7 +238,7 @@ def test_ros2_launch_drives_and_ros2_action_follows_a_path_and_ctrl_c_ends_all(
         code, text = ros2(ros2_env, 'action', 'send_goal', '/follow_path',
                           'nav2_msgs/action/FollowPath', goal, timeout=90)
         assert code == 0 and 'Goal finished with status: SUCCEEDED' in text, text
-        probe.spin_for(0.3)
+        probe.spin_for(0.5)
         last = odom[-1].pose.pose.position
         assert math.hypot(last.x - end[0], last.y - end[1]) < 0.15, (last, end)
     finally:
