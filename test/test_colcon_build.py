@@ -141,11 +141,11 @@ def start_ros2(env, log_path, *args):
     """`ros2 ARGS` in a session of its own (a Ctrl-C goes to its group only), with
     SIGINT at its default: a process started from a background shell inherits
     it ignored, and `ros2 launch` would never stop on it."""
-    log = open(log_path, 'wb')
-    return subprocess.Popen(['ros2', *map(str, args)], env=env, stdout=log,
-                            stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
-                            start_new_session=True,
-                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    with open(log_path, 'wb') as log:     # the child keeps its own copy
+        return subprocess.Popen(['ros2', *map(str, args)], env=env, stdout=log,
+                                stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL,
+                                start_new_session=True,
+                                preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
 
 
 def descendants(pid):

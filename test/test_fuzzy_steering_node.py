@@ -33,9 +33,12 @@ class OdomStream:
         self.thread.start()
 
     def loop(self):
+        self.stamps_s = []   # of every message sent: a loaded test process sends late
         while self.running:
             if self.pose is not None:
-                self.pub.publish(odometry_msg(self.clock.now().to_msg(), 'odom', 'base_link',
+                now = self.clock.now()
+                self.stamps_s.append(now.nanoseconds * 1e-9)
+                self.pub.publish(odometry_msg(now.to_msg(), 'odom', 'base_link',
                                               *self.pose, 0.0, 0.0, [0.0] * 6, [0.0] * 6))
             time.sleep(0.02)
 
