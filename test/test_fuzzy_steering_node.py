@@ -197,3 +197,27 @@ def test_an_oversized_path_is_refused_from_its_length_and_the_commands_go_on(pro
     assert during and max(gaps) < 0.5, f'longest cmd_vel gap {max(gaps):.3f} s'
     assert arrivals[-1][1] > 0.3, 'the path followed was stopped'
     assert 'refused: 1000000 poses, more than max_path_poses 100000' in procs[0].output()
+
+
+def test_a_path_refused_right_after_a_good_one_does_not_replace_it(probe, procs, steering):
+    """Two paths within a millisecond, the second invalid (one pose): the good
+    one is still followed. (With a 1-deep queue the second one overwrote it
+    before it was taken, seen in the fault campaign's hostile inputs.)"""
+    from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+    cmds, odom, _, _ = steering
+    publish_odom(probe, odom)
+    burst = probe.publisher(Path, 'reference_path', QoSProfile(
+        depth=10, reliability=ReliabilityPolicy.RELIABLE,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL))
+    probe.spin_until(lambda: burst.get_subscription_count() >= 2, 20.0, 'both path subscriptions')
+    probe.spin_for(0.5)
+    good = straight_path(now_s(probe) - 2.0)
+    bad = straight_path(now_s(probe) - 2.0)
+    bad.poses = bad.poses[:1]
+    for _ in range(5):
+        before = len(cmds)
+        burst.publish(good)
+        burst.publish(bad)
+        probe.spin_for(1.0)
+        assert len(cmds) > before and cmds[-1].linear.x > 0.3, 'the good path was lost'
+        assert 'needs 2 to 100000 poses, got 1' in procs[0].output()

@@ -41,7 +41,8 @@ from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.parameters import accept
 from hfuzzy_nav.ros.preset_parameters import PresetParameters
 from hfuzzy_nav.ros.raw_take import RawTake
-from hfuzzy_nav.ros.qos import CONTROL_QOS, LATCHED_QOS, PATH_QOS, SENSOR_QOS, TF_QOS, TF_STATIC_QOS
+from hfuzzy_nav.ros.qos import (CONTROL_QOS, LATCHED_PATH_INTAKE_QOS, LATCHED_QOS, PATH_INTAKE_QOS,
+                                SENSOR_QOS, TF_QOS, TF_STATIC_QOS)
 from hfuzzy_nav.ros.transforms import TFMessage, EdgeListener, TransformMissing
 
 IDLE_ZERO_COMMANDS = 5  # zero Twists sent when a path ends, before going silent
@@ -85,10 +86,10 @@ class FuzzySteeringNode(HfuzzyNode):
         # length before it is copied or deserialized, and a huge one never
         # holds up the commands (ros/raw_take.py).
         self.path_takes = [
-            RawTake(self, Path, 'reference_path', LATCHED_QOS,
+            RawTake(self, Path, 'reference_path', LATCHED_PATH_INTAKE_QOS,
                     lambda raw, head, length: self.on_raw_path(raw, head, length, 'latched'),
                     self.admit_path, event_callbacks=quiet),   # volatile publishers: the other one
-            RawTake(self, Path, 'reference_path', PATH_QOS,
+            RawTake(self, Path, 'reference_path', PATH_INTAKE_QOS,
                     lambda raw, head, length: self.on_raw_path(raw, head, length, 'volatile'),
                     self.admit_path)]
         self.watch_input(Odometry, 'odom', self.on_odom, SENSOR_QOS, stops=True)

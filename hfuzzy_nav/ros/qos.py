@@ -21,6 +21,16 @@ ENCODER_INTEGRATION_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.BE
 # latched one also gets a transient-local publisher's last path when joining late.
 PATH_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                       durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
+# What fuzzy_steering subscribes paths with: the same, but PATH_INTAKE_DEPTH
+# deep, so that paths arriving together are each taken in turn (a refused one
+# must not replace a good one still queued). Its memory bound: that many
+# messages of the largest size a publisher sends.
+PATH_INTAKE_DEPTH = 10
+LATCHED_PATH_INTAKE_QOS = QoSProfile(depth=PATH_INTAKE_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+                                     durability=DurabilityPolicy.TRANSIENT_LOCAL,
+                                     history=HistoryPolicy.KEEP_LAST)
+PATH_INTAKE_QOS = QoSProfile(depth=PATH_INTAKE_DEPTH, reliability=ReliabilityPolicy.RELIABLE,
+                             durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
 # /tf as tf2_ros broadcasts it; /tf_static latched.
 TF_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                     durability=DurabilityPolicy.VOLATILE, history=HistoryPolicy.KEEP_LAST)
