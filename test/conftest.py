@@ -84,7 +84,8 @@ LONG_MODULES = {
     'test_bag_fuzz.py': 53, 'test_batch_sim.py': 43, 'test_identification.py': 36,
     'test_goal_storm.py': 23, 'test_metrics_regression.py': 25, 'test_bad_parameters.py': 19,
     'test_tuning.py': 18, 'test_calibration.py': 17, 'test_nearest.py': 15, 'test_bench.py': 12,
-    'test_identify_command.py': 12, 'test_bag_cli_errors.py': 10, 'test_colcon_build.py': 80,
+    'test_identify_command.py': 12, 'test_bag_cli_errors.py': 10,
+    'test_colcon_build.py': 87,   # with scripts/ros2-tools from scratch: setup + call, two workers
 }
 
 GUARD = 'fast tier: starts '  # every skip reason of the guard begins so

@@ -25,8 +25,8 @@ STARTUP_TIMEOUT_S = 60.0
 # its domain (another run). Measured from a fresh process under a loaded
 # machine: a running graph's topics show in 0.0-0.9 s, its node names in
 # 0.0-2.9 s (NOTES: one discovery in three waits 2-2.5 s for the peer's
-# periodic announcement; a 1 s look missed a running graph in about one
-# test run of five). So it looks CLASH_CHECK_S, and up to CLASH_CONFIRM_S
+# periodic announcement; a 1 s look missed a running graph in 3 of 11
+# runs of test_shared_graph here). So it looks CLASH_CHECK_S, and up to CLASH_CONFIRM_S
 # when one of this run's topics is already there.
 CLASH_CHECK_S = 3.0
 CLASH_CONFIRM_S = 5.0
