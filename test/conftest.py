@@ -47,6 +47,7 @@ PROCESS_MODULES = {
     'test_recorded_run.py',
     'test_shared_graph.py',
     'test_shutdown_race.py',
+    'test_spin_thread.py',
     'test_surface.py',
     'test_velocity_controller_drivers.py',
     'test_velocity_controller_node.py',

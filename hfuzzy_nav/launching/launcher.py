@@ -7,7 +7,6 @@ import signal
 import subprocess
 import sys
 import tempfile
-import threading
 import time
 from pathlib import Path
 
@@ -148,6 +147,7 @@ class Launch:
         if self.record_dir and self.record_dir.exists() and any(self.record_dir.iterdir()):
             raise HfuzzyError(f'--record {self.record_dir}: already exists and is not empty')
         self.procs = []
+        self.spinner = None           # the monitor's SpinThread, while run() runs
 
     def graph_args(self, stats_file):
         # The path waits for fuzzy_steering and the monitor (and the recorder).
@@ -210,6 +210,8 @@ class Launch:
             monitor.destroy_client(client)
 
     def check_alive(self):
+        if self.spinner is not None:
+            self.spinner.check()
         for p in self.procs:
             code = p.died()
             if code is not None:
@@ -218,6 +220,7 @@ class Launch:
     def run(self):
         import rclpy
         from hfuzzy_nav.ros.launch_monitor import RunMonitor
+        from hfuzzy_nav.ros.spin_thread import SpinThread
         stats_file = self.log_dir / 'diff_drive_sim_stats.json'
         launched = graph.plan(self.graph_args(stats_file), self.scenario)
         run_params = write_run_params(self.log_dir / 'run.params.yaml', launched)
@@ -231,8 +234,7 @@ class Launch:
         handlers = {sig: signal.signal(sig, _interrupted) for sig in (signal.SIGTERM, signal.SIGHUP)}
         executor = rclpy.executors.SingleThreadedExecutor(context=context)
         executor.add_node(monitor)
-        spinner = threading.Thread(target=executor.spin, daemon=True)
-        spinner.start()
+        spinner = self.spinner = SpinThread(executor, 'monitor')
         try:
             self.refuse_a_clash(monitor, phases['graph'] + phases['recorder'] + phases['path'])
             for n in phases['graph'] + phases['recorder']:
@@ -271,9 +273,8 @@ class Launch:
             counts = monitor.window_counts()
         finally:
             codes = stop_processes(self.procs)
-            executor.shutdown(timeout_sec=2.0)
-            spinner.join(timeout=2.0)
-            monitor.destroy_node()
+            if spinner.stop():
+                monitor.destroy_node()
             rclpy.try_shutdown(context=context)
             for sig, handler in handlers.items():
                 signal.signal(sig, handler)

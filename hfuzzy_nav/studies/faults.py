@@ -24,6 +24,7 @@ from hfuzzy_nav.core.scenarios import load_scenario
 from hfuzzy_nav.ros import graph
 from hfuzzy_nav.ros.fault_watch import Watch
 from hfuzzy_nav.ros.graph import PARENT_PID_ENV
+from hfuzzy_nav.ros.spin_thread import SpinThread
 from hfuzzy_nav.launching.launcher import (NodeProcess, command_line, pid_alive, stop_processes,
                                        write_run_params)
 from hfuzzy_nav.core.robot import load_robot
@@ -41,13 +42,11 @@ class Observer:
         self.watch = Watch(self.context, load_robot().supply_voltage_V)
         self.executor = rclpy.executors.SingleThreadedExecutor(context=self.context)
         self.executor.add_node(self.watch)
-        self.thread = threading.Thread(target=self.executor.spin, daemon=True)
-        self.thread.start()
+        self.spinner = SpinThread(self.executor, 'observer')
 
     def close(self):
-        self.executor.shutdown(timeout_sec=2.0)
-        self.thread.join(timeout=2.0)
-        self.watch.destroy_node()
+        if self.spinner.stop():
+            self.watch.destroy_node()
         rclpy.try_shutdown(context=self.context)
 
 
