@@ -167,10 +167,10 @@ def test_an_oversized_path_is_refused_from_its_length_and_the_commands_go_on(pro
     """1,000,000 poses (72 MB, from a process of its own) while a path is followed:
     refused from its pose count without being deserialized (that took 15.6 s)
     or copied into Python (rclpy's take held the GIL for 0.14 s: the path is
-    taken off the executor's thread, ros/raw_take.py), the path followed on.
-    The longest gap between commands measured 0.07-0.13 s in a row of runs
-    (0.16-0.41 s with rclpy's take): what is left is the 2 cores shared with
-    the publisher and DDS reassembling the 72 MB. The bound here is 0.5 s,
+    taken off the executor's thread and received by a DDS participant of its
+    own, ros/raw_take.py), the path followed on. The longest gap between
+    commands measured 0.024 s (0.07-0.13 s with the path in the node's own
+    participant, 0.16-0.41 s with rclpy's take). The bound here is 0.25 s,
     for a loaded machine. The publisher: studies/faults.py's."""
     import subprocess
     import sys
@@ -194,7 +194,7 @@ def test_an_oversized_path_is_refused_from_its_length_and_the_commands_go_on(pro
     during = [t for t, _ in arrivals if t >= t0]
     gaps = [b - a for a, b in zip(during, during[1:])]
     print(f'longest cmd_vel gap while refused: {max(gaps):.3f} s')
-    assert during and max(gaps) < 0.5, f'longest cmd_vel gap {max(gaps):.3f} s'
+    assert during and max(gaps) < 0.25, f'longest cmd_vel gap {max(gaps):.3f} s'
     assert arrivals[-1][1] > 0.3, 'the path followed was stopped'
     assert 'refused: 1000000 poses, more than max_path_poses 100000' in procs[0].output()
 

@@ -1,7 +1,9 @@
 """ros/raw_take.py over DDS in this process: admitted messages arrive whole on
-the executor, refused ones as their head only; and while a 72 MB message is
-taken, the executor's timer runs on, where rclpy's own raw take stops it
-(both measured in one run, compared as a ratio)."""
+the executor, refused ones as their head only; while a 72 MB message is
+taken, the executor's timer runs on, where rclpy's own raw take stops it; and
+with the take in a participant of its own, a stream from another process
+keeps arriving, where the node's own participant delays it (each pair
+measured in one run, compared as a ratio)."""
 import subprocess
 import sys
 import time
@@ -11,7 +13,7 @@ from nav_msgs.msg import Path
 
 from hfuzzy_nav.ros.conversions import path_pose_count
 from hfuzzy_nav.ros.qos import PATH_QOS
-from hfuzzy_nav.ros.raw_take import HEAD_BYTES, RawTake
+from hfuzzy_nav.ros.raw_take import HEAD_BYTES, RawTake, SideParticipant
 from hfuzzy_nav.studies.faults import HUGE_PATH_PUBLISHER
 from untimed_paths import s_curve_points, untimed_path
 
@@ -43,24 +45,41 @@ def test_admitted_messages_arrive_whole_and_refused_ones_as_their_head(probe):
     assert path_pose_count(long_head) == len(points) > 10
 
 
-def timer_gap_while_72_mb_arrive(probe, subscribe):
-    """The longest gap of a 20 ms timer of the probe while a 72 MB path is
-    published to 'raw_take_huge' and taken by what `subscribe(topic, callback)` makes."""
-    ticks, got = [], []
-    timer = probe.node.create_timer(0.02, lambda: ticks.append(time.monotonic()))
+TICKER = """
+import rclpy
+from std_msgs.msg import Header
+rclpy.init()
+node = rclpy.create_node('raw_take_ticker')
+pub = node.create_publisher(Header, 'raw_take_tick', 10)
+node.create_timer(0.01, lambda: pub.publish(Header()))
+rclpy.spin(node)
+"""
+
+
+def timer_gap_while_72_mb_arrive(probe, subscribe, ticks=None):
+    """The longest gap of `ticks` (times, default a 20 ms timer of the probe)
+    while a 72 MB path is published to 'raw_take_huge' and taken by what
+    `subscribe(topic, callback)` makes."""
+    got = []
+    timer = None
+    if ticks is None:
+        ticks = []
+        timer = probe.node.create_timer(0.02, lambda: ticks.append(time.monotonic()))
     handle = subscribe('raw_take_huge', lambda *args: got.append(time.monotonic()))
     publisher = subprocess.Popen([sys.executable, '-c', HUGE_PATH_PUBLISHER, '1000000',
                                   '--ros-args', '-r', 'reference_path:=raw_take_huge'],
                                  stdout=subprocess.PIPE, text=True)
     try:
         assert publisher.stdout.readline().strip() == 'publishing'
+        published = time.monotonic()
         probe.spin_until(lambda: got, 20.0, f'the 72 MB path (publisher exit {publisher.poll()})')
         probe.spin_for(0.3)
     finally:
         publisher.kill()
         publisher.wait(10)
-        probe.node.destroy_timer(timer)
-    window = [t for t in ticks if got[0] - 2.0 <= t <= got[0] + 0.3]
+        if timer is not None:
+            probe.node.destroy_timer(timer)
+    window = [t for t in ticks if published <= t <= got[0] + 0.3]
     return max(b - a for a, b in zip(window, window[1:])), handle
 
 
@@ -74,6 +93,41 @@ def test_a_huge_take_leaves_the_executor_running(probe):
     print(f'\nlongest 20 ms timer gap while 72 MB are taken: rclpy {rclpy_gap:.3f} s, '
           f'RawTake {take_gap:.3f} s')
     assert take_gap < 0.5 * rclpy_gap, (take_gap, rclpy_gap)
+
+
+def test_a_side_participant_keeps_the_nodes_other_subscriptions_arriving(probe):
+    """The 72 MB path in the probe's own participant, then in a side one: the
+    longest gap of a 100 Hz stream from another process while it arrives."""
+    from std_msgs.msg import Header
+    ticks = []
+    stream = probe.node.create_subscription(Header, 'raw_take_tick',
+                                            lambda _m: ticks.append(time.monotonic()), 100)
+    ticker = subprocess.Popen([sys.executable, '-c', TICKER])
+    side = None
+    try:
+        probe.spin_until(lambda: len(ticks) > 50, 20.0, 'the 100 Hz stream')
+        gaps = {}
+        for where in ('own', 'side'):
+            side = SideParticipant(probe.node, 'path_intake') if where == 'side' else None
+            probe.spin_for(1.0)    # its creation and discovery are not what is timed
+            gaps[where], take = timer_gap_while_72_mb_arrive(probe, lambda topic, cb: RawTake(
+                probe.node, Path, topic, PATH_QOS, cb, lambda head, _length: False, side=side),
+                ticks)
+            take.stop()    # unsubscribes: else it would receive the next 72 MB too
+            if side is not None:   # seen in the graph under the name it says
+                probe.spin_until(lambda: ('test_probe_path_intake', '/') in
+                                 probe.node.get_node_names_and_namespaces(), 10.0, 'the side node')
+                side.close()
+                side = None
+    finally:
+        ticker.kill()
+        ticker.wait(10)
+        probe.node.destroy_subscription(stream)
+        if side is not None:
+            side.close()
+    print(f'\nlongest gap of a 100 Hz stream while 72 MB arrive: the node\'s own participant '
+          f'{gaps["own"]:.3f} s, a side participant {gaps["side"]:.3f} s')
+    assert gaps['side'] < 0.5 * gaps['own'], gaps
 
 
 def test_without_the_rcl_libraries_it_is_rclpys_raw_take_with_the_same_callback(probe,

@@ -40,7 +40,7 @@ from hfuzzy_nav.ros.conversions import (MAX_COORDINATE_M, path_arrays, path_pose
 from hfuzzy_nav.ros.graph import node
 from hfuzzy_nav.ros.parameters import accept
 from hfuzzy_nav.ros.preset_parameters import PresetParameters
-from hfuzzy_nav.ros.raw_take import RawTake
+from hfuzzy_nav.ros.raw_take import RawTake, SideParticipant, gil_free_available
 from hfuzzy_nav.ros.qos import (CONTROL_QOS, LATCHED_PATH_INTAKE_QOS, LATCHED_QOS, PATH_INTAKE_QOS,
                                 SENSOR_QOS, TF_QOS, TF_STATIC_QOS)
 from hfuzzy_nav.ros.transforms import TFMessage, EdgeListener, TransformMissing
@@ -82,16 +82,19 @@ class FuzzySteeringNode(HfuzzyNode):
         # a bag needs to compare the run against.
         self.followed_pub = self.create_publisher(Path, 'followed_path', LATCHED_QOS)
         quiet = SubscriptionEventCallbacks(incompatible_qos=lambda _event: None)
-        # Raw, and taken off the executor's thread: a path is refused from its
-        # length before it is copied or deserialized, and a huge one never
-        # holds up the commands (ros/raw_take.py).
+        # Raw, taken off the executor's thread, and received by a DDS
+        # participant of its own (node <name>_path_intake): a path is refused
+        # from its length before it is copied or deserialized, and a huge one
+        # never holds up odom or the commands (ros/raw_take.py).
+        self.path_side = SideParticipant(self, 'path_intake') if gil_free_available() else None
         self.path_takes = [
             RawTake(self, Path, 'reference_path', LATCHED_PATH_INTAKE_QOS,
                     lambda raw, head, length: self.on_raw_path(raw, head, length, 'latched'),
-                    self.admit_path, event_callbacks=quiet),   # volatile publishers: the other one
+                    self.admit_path, side=self.path_side,
+                    event_callbacks=quiet),   # volatile publishers: the other one
             RawTake(self, Path, 'reference_path', PATH_INTAKE_QOS,
                     lambda raw, head, length: self.on_raw_path(raw, head, length, 'volatile'),
-                    self.admit_path)]
+                    self.admit_path, side=self.path_side)]
         self.watch_input(Odometry, 'odom', self.on_odom, SENSOR_QOS, stops=True)
         self.watch_input(Twist, 'cmd_vel_in', self.on_cmd_in, CONTROL_QOS, stops=True)
         if TFMessage is not None:
@@ -136,6 +139,8 @@ class FuzzySteeringNode(HfuzzyNode):
     def finalise(self):
         for take in self.path_takes:
             take.stop()
+        if self.path_side is not None:
+            self.path_side.close()
         super().finalise()
 
     def admit_path(self, head, _length):

@@ -9,6 +9,13 @@ and its length only, and hands the executor either the whole bytes (admitted)
 or just that head (refused, never copied). The executor never takes the
 subscription itself: it is in a callback group that never executes.
 
+The subscription may live in a DDS participant of its own (SideParticipant):
+the participant that receives a message also reassembles it, and 72 MB
+arriving in the node's own participant held up its other subscriptions: a
+100 Hz stream's longest gap was 0.08-0.09 s, against 0.013-0.017 s with the
+path in a side participant (test_raw_take.py; the same in separate processes,
+three of each, interleaved).
+
 Where the rcl libraries cannot be reached through ctypes, it is an ordinary
 raw subscription with the same callback (`gil_free` says which).
 """
@@ -17,6 +24,7 @@ import ctypes
 import os
 import threading
 
+import rclpy
 from rclpy.callback_groups import CallbackGroup
 
 HEAD_BYTES = 4096      # what `admit` sees of each message
@@ -64,25 +72,57 @@ class _NeverExecuted(CallbackGroup):
         pass
 
 
+def gil_free_available():
+    try:
+        _libraries()
+    except (OSError, AttributeError):
+        return False
+    return True
+
+
+class SideParticipant:
+    """A node `<node's name>_<suffix>` in the node's namespace, in a context
+    (so a DDS participant) of its own, for subscriptions that only a taker
+    thread takes: it has no executor, no parameters, no /rosout and no clock.
+    Its topics are given fully resolved, by the node they serve."""
+
+    def __init__(self, node, suffix):
+        self.context = rclpy.Context()
+        self.context.init(args=[])          # not the process's --ros-args: no remap applies twice
+        self.node = rclpy.create_node(f'{node.get_name()}_{suffix}', namespace=node.get_namespace(),
+                                      context=self.context, use_global_arguments=False,
+                                      enable_rosout=False, start_parameter_services=False)
+
+    def close(self):
+        """After every RawTake on it has stopped."""
+        self.node.destroy_node()
+        self.context.try_shutdown()
+
+
 class RawTake:
     """Subscribe raw to `topic`; `admit(head, length)` (on the taker thread: it
     must be quick and touch nothing the executor changes) decides from the
     first HEAD_BYTES and the length; then `callback(raw, head, length)` runs on
-    the executor, `raw` the whole bytes if admitted and None if not."""
+    the executor, `raw` the whole bytes if admitted and None if not. With
+    `side` (a SideParticipant) the subscription is the side node's, on the
+    name `topic` resolves to for `node`."""
 
-    def __init__(self, node, msg_type, topic, qos, callback, admit, **subscription_kwargs):
+    def __init__(self, node, msg_type, topic, qos, callback, admit, side=None,
+                 **subscription_kwargs):
         self.callback, self.admit = callback, admit
         try:
             self.rcl, self.rcutils = _libraries()
         except (OSError, AttributeError):
             self.rcl = None
         self.gil_free = self.rcl is not None
+        self.subscriber = node if side is None or not self.gil_free else side.node
         if not self.gil_free:
             self.subscription = node.create_subscription(
                 msg_type, topic, self._on_executor_take, qos, raw=True, **subscription_kwargs)
             return
-        self.subscription = node.create_subscription(
-            msg_type, topic, lambda _raw: None, qos, raw=True, callback_group=_NeverExecuted(),
+        self.subscription = self.subscriber.create_subscription(
+            msg_type, node.resolve_topic_name(topic), lambda _raw: None, qos, raw=True,
+            callback_group=_NeverExecuted(),
             **subscription_kwargs)
         self.taken = collections.deque()
         self.wake = node.create_guard_condition(self._deliver)
@@ -91,10 +131,13 @@ class RawTake:
         self.thread.start()
 
     def stop(self):
-        """End the taker thread (before the node is destroyed)."""
+        """End the taker thread and unsubscribe (before the node is destroyed)."""
         if self.gil_free and self.thread.is_alive():
             self.stopping.set()
             self.thread.join(5.0)
+        if self.subscription is not None:
+            self.subscriber.destroy_subscription(self.subscription)
+            self.subscription = None
 
     def _admits(self, head, length):
         try:

@@ -141,7 +141,7 @@ def oversized_path(log_dir):
                 'longest_cmd_vel_gap_s': watch.longest_cmd_gap(t0), 'refused': refused,
                 'longest_cmd_vel_gap_before_s': usual,
                 'still_tracking': watch.speed() > MOVING_MPS, 'distance_after_m': None,
-                'reaction': 'refused from its pose count, taken off the executor thread: '
+                'reaction': 'refused from its pose count, received in a participant of its own: '
                             'the path followed goes on'}
 
 
