@@ -55,10 +55,23 @@ def test_the_fault_table_says_what_each_kind_of_case_measured():
              'distance_after_m': 0.0},
             {'fault': 'a huge path', 'reaction': 'r4', 'longest_cmd_vel_gap_s': 0.12,
              'longest_cmd_vel_gap_before_s': 0.02, 'refused': True, 'still_tracking': False,
-             'distance_after_m': None}]
+             'distance_after_m': None},
+            {'fault': 'a stall', 'reaction': 'r5', 'odom_error_before_m': 0.0012,
+             'odom_error_after_m': 0.0064, 'bridged': True, 'distance_after_m': None},
+            {'fault': 'a restart', 'reaction': 'r6', 'path_dropped': False,
+             'distance_after_m': 1.1},
+            {'fault': 'a second launch', 'reaction': 'r7', 'refused': True,
+             'time_to_refusal_s': 2.76, 'still_tracking': True, 'distance_after_m': None},
+            {'fault': 'a rogue', 'reaction': 'r8', 'time_to_0V_s': 0.04, 'named_in_log': False,
+             'distance_after_m': 0.09}]
     lines = format_rows(rows).splitlines()
     assert lines[2] == '| odometry killed (SIGKILL) | r1 | 0 V after 0.31 s | 0.33 m |'
     assert '| no stop: still tracking | 1.42 m |' in lines[3]
     assert '| all nodes gone after 0.36 s | 0.00 m |' in lines[4]
     assert lines[5] == ('| a huge path | r4 | longest cmd_vel gap 0.12 s (0.02 s in the 3 s '
                         'before); refused, NOT tracking | n/a |')
+    assert '| odom off the truth 1.2 mm before, 6.4 mm 1 s after; bridged a gap (WARN) |' \
+        in lines[6]
+    assert '| path NOT dropped; the new robot went 1.10 m in 3 s | 1.10 m |' in lines[7]
+    assert '| refused after 2.76 s; the running graph still tracking | n/a |' in lines[8]
+    assert '| 0 V after 0.04 s; NOT named in the log | 0.09 m |' in lines[9]

@@ -22,6 +22,47 @@ def test_a_second_publisher_is_a_fault_while_it_publishes():
     assert lock.arrived(502) and lock.fault is None
 
 
+def test_a_flood_whose_numbers_overtake_the_source_does_not_take_the_lock():
+    """A rogue at ten times the rate, from 1, runs past the source's numbers
+    (the source at 300-400): once it is gone, the source is acted on again."""
+    lock = SourceLock('cmd_vel')
+    lock.publishers(1)
+    assert lock.arrived(300)
+    lock.publishers(2)
+    rogue = 0
+    for source in range(301, 401):
+        for _ in range(10):
+            rogue += 1
+            assert not lock.arrived(rogue)
+        assert not lock.arrived(source)
+    assert rogue > 400 and lock.last_sequence == 400
+    lock.publishers(1)
+    assert lock.arrived(401) and lock.arrived(403) and lock.fault is None
+
+
+def test_a_source_overtaking_a_slower_one_stays_refused_never_acts_on_the_other():
+    """The swap the docstring owns up to: the source (from 300, ten times the
+    rate) runs past a slow second one's numbers (from 350): they meet, the
+    tracks swap, and once the other is gone the input stays refused (safe)
+    until reset."""
+    lock = SourceLock('cmd_vel')
+    lock.publishers(1)
+    assert lock.arrived(300)
+    lock.publishers(2)
+    source, slow = 300, 349
+    for _ in range(20):
+        slow += 1
+        assert not lock.arrived(slow)
+        for _ in range(10):
+            source += 1
+            assert not lock.arrived(source)
+    lock.publishers(1)
+    assert not lock.arrived(source + 1)
+    assert 'did not come from the source locked on' in lock.fault
+    lock.reset()
+    assert lock.arrived(source + 2) and lock.fault is None
+
+
 def test_the_twin_of_a_dead_source_stays_refused_until_reset():
     lock = SourceLock('joint_states')
     lock.publishers(1)

@@ -9,6 +9,13 @@ fault, seen two ways:
   publisher's go up by one per message (a lost message skips some), so a
   message that does not continue the sequence by at most MAX_SKIP comes
   from another source. The node locks onto one source and refuses the rest.
+  While several publish, each other source's numbers are followed too (a
+  track each): a message goes to the track it continues most closely, and
+  on a tie to another source's, so a flood whose numbers run past the
+  locked source's does not take the lock, and once it is gone the source
+  locked on is acted on again. (Without the publisher's identity, which
+  rclpy does not give, a source that overtakes a slower one's numbers swaps
+  tracks with it: the input then stays refused until reset(), still safe.)
 
 Without a second publisher ever seen, a broken sequence is a restarted
 source (its numbers start again): the lock moves to it, with a note. Once a
@@ -18,6 +25,7 @@ the input stays refused until `reset()` (the node's deactivate/activate).
 """
 
 MAX_SKIP = 100    # messages one source may lose in a row and still be itself
+MAX_OTHER_TRACKS = 8   # other sources followed at once (the oldest forgotten first)
 
 
 class SourceLock:
@@ -26,7 +34,8 @@ class SourceLock:
         self.allow_several = allow_several
         self.count = None            # publishers in the last sample of the graph
         self.seen_several = False    # a second publisher was seen since the last reset
-        self.last_sequence = None
+        self.last_sequence = None    # the locked source's
+        self.other_tracks = []       # the last number of each other source seen
         self.refused = 0             # messages refused since the count was last above 1
         self.relocks = 0
 
@@ -34,6 +43,7 @@ class SourceLock:
         """Forget the source (the operator restarted the node's activity)."""
         self.seen_several = False
         self.last_sequence = None
+        self.other_tracks = []
         self.refused = 0
 
     def publishers(self, count):
@@ -50,13 +60,26 @@ class SourceLock:
         if not sequence:
             return self.fault is None
         last = self.last_sequence
-        if last is None or last < sequence <= last + MAX_SKIP:
+        if last is None:
+            self.last_sequence = sequence
+            return self.fault is None
+
+        def step(previous):            # how closely `sequence` continues a track, or None
+            return sequence - previous if previous < sequence <= previous + MAX_SKIP else None
+        own = step(last)
+        others = [(d, k) for k, t in enumerate(self.other_tracks) if (d := step(t)) is not None]
+        closest_other = min(others, default=None)
+        if own is not None and (closest_other is None or own < closest_other[0]):
             self.last_sequence = sequence
             return self.fault is None
         if not self.seen_several:       # the one source restarted
             self.last_sequence = sequence
             self.relocks += 1
             return self.fault is None
+        if closest_other is not None:
+            self.other_tracks[closest_other[1]] = sequence
+        else:
+            self.other_tracks = (self.other_tracks + [sequence])[-MAX_OTHER_TRACKS:]
         if self.count is None or self.count <= 1:   # while both talk, the count is the fault
             self.refused += 1
         return False

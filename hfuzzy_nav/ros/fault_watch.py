@@ -32,6 +32,7 @@ class Watch(GuardedNode):
         self.supply_V = supply_V
         self.lock = threading.Lock()
         self.truth, self.applied, self.commanded = [], [], []
+        self.truth_stamped, self.odom_stamped = [], []   # (stamp, x, y); odom's with arrival
         self.cmd_times = []    # arrival of each of the graph's own cmd_vel
         self.bad, self.seen = {}, {}
         self.injecting = False
@@ -59,6 +60,7 @@ class Watch(GuardedNode):
         p, v = msg.pose.pose.position, msg.twist.twist.linear.x
         with self.lock:
             self.truth.append((time.monotonic(), p.x, p.y, v))
+            self.truth_stamped.append((stamp_to_s(msg.header.stamp), p.x, p.y))
 
     def on_applied(self, msg):
         self.count('wheel_voltages_applied', self.volts_ok(msg.data))
@@ -88,6 +90,7 @@ class Watch(GuardedNode):
         p = msg.pose.pose.position
         with self.lock:
             truth = self.truth[-1] if self.truth else None
+            self.odom_stamped.append((time.monotonic(), stamp_to_s(msg.header.stamp), p.x, p.y))
         near = truth is None or math.hypot(p.x - truth[1], p.y - truth[2]) <= ODOM_TRUTH_M
         self.count('odom', near and math.isfinite(msg.twist.twist.linear.x))
 
@@ -160,6 +163,43 @@ class Watch(GuardedNode):
         with self.lock:
             pts = [(x, y) for t, x, y, _ in self.truth if t >= t0]
         return sum(math.hypot(b[0] - a[0], b[1] - a[1]) for a, b in zip(pts, pts[1:]))
+
+    def odom_error_m(self, at):
+        """How far the last odom that arrived by wall time `at` is from the
+        ground truth of the same stamp (the nearest one); None without either."""
+        with self.lock:
+            odom = [o for o in self.odom_stamped if o[0] <= at]
+            truth = list(self.truth_stamped)
+        if not odom or not truth:
+            return None
+        _, stamp, x, y = odom[-1]
+        _, tx, ty = min(truth, key=lambda s: abs(s[0] - stamp))
+        return math.hypot(x - tx, y - ty)
+
+    def start_rogue_cmd_vel(self, rate_hz=5000.0):
+        """A second cmd_vel publisher, as fast as rate_hz, from a thread of
+        its own until stop_rogue(): a rogue teleop pushing the robot around."""
+        rogue = self.create_publisher(Twist, 'cmd_vel', CONTROL_QOS)
+        cmd = Twist()
+        cmd.linear.x, cmd.linear.y, cmd.angular.z = 0.5, 1.0, 1.5   # linear.y: the mark
+        self.rogue_sent = 0
+        self.rogue_stop = threading.Event()
+
+        def flood():
+            start = time.monotonic()
+            while not self.rogue_stop.is_set():
+                ahead = start + self.rogue_sent / rate_hz - time.monotonic()
+                if ahead > 0.0:     # sleeps of 1 ms, not 0.2: a sleep wakes late anyway
+                    time.sleep(max(ahead, 0.001))
+                    continue
+                rogue.publish(cmd)
+                self.rogue_sent += 1
+        self.rogue_thread = threading.Thread(target=flood, daemon=True)
+        self.rogue_thread.start()
+
+    def stop_rogue(self):
+        self.rogue_stop.set()
+        self.rogue_thread.join(5.0)
 
     def longest_cmd_gap(self, t0, t1=math.inf):
         """The longest wall time between two cmd_vel messages from t0 to t1 (None: under two)."""

@@ -145,6 +145,88 @@ def oversized_path(log_dir):
                             'the path followed goes on'}
 
 
+def odometry_stall(stall_s, log_dir):
+    """Stop odometry (SIGSTOP) for stall_s while the robot tracks, then let it
+    go on; its error against the ground truth before the stall and once it
+    has caught up (1 s after)."""
+    with tracking_graph(log_dir) as (procs, watch):
+        odometry = procs['odometry']
+        before = watch.odom_error_m(time.monotonic())
+        os.kill(odometry.pid, signal.SIGSTOP)
+        try:
+            time.sleep(stall_s)
+        finally:
+            os.kill(odometry.pid, signal.SIGCONT)
+        time.sleep(1.0)
+        after = watch.odom_error_m(time.monotonic())
+        log = odometry.log_path.read_text(errors='replace')
+        bridged = re.search(r'a gap of \S+ s bridged', log) is not None
+        return {'fault': f'odometry stalled {stall_s:g} s (SIGSTOP) while tracking',
+                'odom_error_before_m': before, 'odom_error_after_m': after,
+                'bridged': bridged, 'distance_after_m': None,
+                'reaction': 'the travel across the gap integrated from the absolute encoder '
+                            'angles: the queued readings, or one arc over a gap past max_gap_s'}
+
+
+def plant_restart(log_dir):
+    """Stop the simulated base (SIGINT) and start it again while the robot
+    tracks: its /clock starts again from 0. How far the new robot goes in the
+    3 s after it is up (the old timed path must not be driven again)."""
+    with tracking_graph(log_dir) as (procs, watch):
+        old = procs['diff_drive_sim']
+        old.stopping = True
+        stop_processes([old])
+        restarted = NodeProcess(old.name, old.cmd, Path(log_dir) / 'diff_drive_sim.restarted.log',
+                                dict(os.environ, **{PARENT_PID_ENV: str(os.getpid())}))
+        procs['diff_drive_sim'] = restarted
+        t0 = time.monotonic()
+        wait_for(lambda: watch.truth and watch.truth[-1][0] > t0, 30.0, 'the restarted base')
+        up = time.monotonic()
+        time.sleep(OBSERVE_S)
+        log = procs['fuzzy_steering'].log_path.read_text(errors='replace')
+        return {'fault': 'the simulated base restarted (its /clock back to 0) while tracking',
+                'distance_after_m': watch.distance_since(up),
+                'path_dropped': 'the path timed on the old clock dropped' in log,
+                'reaction': 'the clock jumped back: steering stops and drops the path timed on '
+                            'the old clock, odometry restarts its encoder gate'}
+
+
+def rogue_cmd_vel(log_dir):
+    """A second publisher floods cmd_vel at up to 5 kHz while the robot tracks."""
+    with tracking_graph(log_dir) as (procs, watch):
+        t0 = time.monotonic()
+        watch.start_rogue_cmd_vel()
+        try:
+            time.sleep(OBSERVE_S)
+        finally:
+            watch.stop_rogue()
+        rate = watch.rogue_sent / OBSERVE_S
+        log = procs['velocity_controller'].log_path.read_text(errors='replace')
+        return {'fault': f'a second cmd_vel publisher at {rate:,.0f} Hz while tracking',
+                'time_to_0V_s': watch.zero_since(t0, 'applied'),
+                'distance_after_m': watch.distance_since(t0),
+                'named_in_log': re.search(r'\d+ publishers on \S*cmd_vel', log) is not None,
+                'reaction': 'two publishers on cmd_vel: velocity_controller stops (ERROR on '
+                            '/diagnostics, a log line naming the topic)'}
+
+
+def second_launch(log_dir):
+    """`hfuzzy-nav launch` on the domain a graph of the same names runs on."""
+    with tracking_graph(log_dir) as (_procs, watch):
+        t0 = time.monotonic()
+        second = subprocess.run([sys.executable, '-m', 'hfuzzy_nav.cli', 'launch', 's_curve',
+                                 '--duration', '5', '--log-dir', str(Path(log_dir) / 'second')],
+                                capture_output=True, text=True, timeout=120)
+        took = time.monotonic() - t0
+        lines = second.stderr.strip().splitlines()
+        return {'fault': 'a second hfuzzy-nav launch on the same ROS_DOMAIN_ID',
+                'refused': second.returncode == 2 and len(lines) == 1
+                and 'already runs' in lines[0],
+                'time_to_refusal_s': took, 'still_tracking': watch.speed() > MOVING_MPS,
+                'distance_after_m': None,
+                'reaction': 'refused before starting anything: one line naming the domain'}
+
+
 def node_fault(victim, log_dir, twin=False):
     """Kill `victim` (SIGKILL) while the robot tracks the S-curve; returns a row.
     With `twin`, a second publisher republishes the last joint_states from 1 s
@@ -282,6 +364,15 @@ def run_campaign(out_dir=None, progress=print):
     for sig in (signal.SIGKILL, signal.SIGTERM, signal.SIGHUP):
         progress(f'{signal.Signals(sig).name} to the launcher ...')
         rows.append(launcher_fault(sig, work / f'launcher_{sig}'))
+    for stall_s in (1.5, 10.0):
+        progress(f'odometry stalled {stall_s:g} s ...')
+        rows.append(odometry_stall(stall_s, work / f'stall_{stall_s:g}'))
+    progress('the simulated base restarted ...')
+    rows.append(plant_restart(work / 'restart'))
+    progress('a rogue cmd_vel publisher ...')
+    rows.append(rogue_cmd_vel(work / 'rogue'))
+    progress('a second launch on the same domain ...')
+    rows.append(second_launch(work / 'second_launch'))
     progress(f'a {HUGE_PATH_POSES:,}-pose path while tracking ...')
     rows.append(oversized_path(work / 'oversized_path'))
     progress('hostile inputs on every topic, and a fault-free run to compare ...')
@@ -297,10 +388,25 @@ def format_rows(rows):
         if 'time_to_0V_s' in r:
             measured = ('no stop: still tracking' if r['time_to_0V_s'] is None
                         else f"0 V after {num(r['time_to_0V_s'], 's')}")
+            if 'named_in_log' in r and not r['named_in_log']:
+                measured += '; NOT named in the log'
         elif 'longest_cmd_vel_gap_s' in r:
             measured = (f"longest cmd_vel gap {num(r['longest_cmd_vel_gap_s'], 's')} "
                         f"({num(r['longest_cmd_vel_gap_before_s'], 's')} in the {OBSERVE_S:g} s before); "
                         f"{'refused' if r['refused'] else 'NOT refused'}, "
+                        f"{'still tracking' if r['still_tracking'] else 'NOT tracking'}")
+        elif 'odom_error_before_m' in r:
+            def mm(v):
+                return 'n/a' if v is None else f'{v * 1000:.1f} mm'
+            measured = (f"odom off the truth {mm(r['odom_error_before_m'])} before, "
+                        f"{mm(r['odom_error_after_m'])} 1 s after"
+                        + ('; bridged a gap (WARN)' if r['bridged'] else ''))
+        elif 'path_dropped' in r:
+            measured = (f"{'path dropped' if r['path_dropped'] else 'path NOT dropped'}; the new "
+                        f"robot went {num(r['distance_after_m'], 'm')} in {OBSERVE_S:g} s")
+        elif 'time_to_refusal_s' in r:
+            measured = (f"{'refused' if r['refused'] else 'NOT refused'} after "
+                        f"{num(r['time_to_refusal_s'], 's')}; the running graph "
                         f"{'still tracking' if r['still_tracking'] else 'NOT tracking'}")
         elif 'time_to_all_stopped_s' in r:
             measured = f"all nodes gone after {num(r['time_to_all_stopped_s'], 's')}"
