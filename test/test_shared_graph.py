@@ -1,6 +1,7 @@
 """Safe among other nodes and clocks, over DDS: a twin publisher on the
 encoders stops the wheels and a dead driver behind it stays stopped (on wall
-and on sim time); a stopped sim clock cannot keep a command fresh; a jump of
+and on sim time); a second cmd_vel publisher stops them while it lasts; a
+stopped sim clock cannot keep a command fresh; a jump of
 the clock drops the command; odometry bridges a stall of any length."""
 import math
 import os
