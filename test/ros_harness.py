@@ -117,6 +117,16 @@ class TestNode:
                 raise AssertionError(f'timed out waiting for {what}')
             self.rclpy.spin_once(self.node, timeout_sec=0.01)
 
+    def matched(self, publisher, count, also=None, timeout=30.0):
+        """Spin (calling `also`) until `publisher` reaches `count` subscriptions:
+        discovery takes up to seconds on a loaded machine, and what is
+        published before it is lost."""
+        def ready():
+            if also:
+                also()
+            return publisher.get_subscription_count() >= count
+        self.spin_until(ready, timeout, f'{count} subscriptions on {publisher.topic_name}')
+
     def set_parameters(self, node_name, **values):
         """SetParameters on another node; returns the list of results."""
         from rcl_interfaces.srv import SetParameters

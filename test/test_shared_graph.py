@@ -50,17 +50,6 @@ def nonzero(volts):
     return [m for m in volts if any(abs(u) > 0.0 for u in m.data)]
 
 
-def matched(probe, publisher, count, also=None, timeout=30.0):
-    """Spin (calling `also`) until `publisher` reaches `count` subscriptions:
-    discovery takes up to seconds on a loaded machine, and what is published
-    before it is lost."""
-    def ready():
-        if also:
-            also()
-        return publisher.get_subscription_count() >= count
-    probe.spin_until(ready, timeout, f'{count} subscriptions on {publisher.topic_name}')
-
-
 def driving(probe, procs, sim_time):
     """The plant and the controller started and driving (checked), with
     commands for 0.5 s since the first nonzero output: (plant, controller,
@@ -72,7 +61,7 @@ def driving(probe, procs, sim_time):
     joints = Log(probe, JointState, 'joint_states', SENSOR_QOS)
     cmd = probe.publisher(Twist, 'cmd_vel')
     probe.spin_until(lambda: joints.items and volts.items, 30.0, 'the plant and the controller')
-    matched(probe, cmd, 1)
+    probe.matched(cmd, 1)
     deadline = time.monotonic() + 30.0
     while not nonzero(volts.since(time.monotonic() - 0.3)):
         assert time.monotonic() < deadline, 'not driving before the fault'
@@ -92,7 +81,7 @@ def test_a_twin_encoder_publisher_stops_the_wheels_and_a_dead_driver_stays_stopp
 
     def republish():          # the last encoder angles, as a stale driver's twin would
         twin.publish(joints.items[-1][1])
-    matched(probe, twin, 2, also=republish)      # the probe's own Log and the controller
+    probe.matched(twin, 2, also=republish)      # the probe's own Log and the controller
     t_twin = time.monotonic()
     drive(probe, cmd, 1.0, also=republish)
     after_twin = volts.since(t_twin)
@@ -133,7 +122,7 @@ def test_a_second_cmd_vel_publisher_stops_the_wheels_until_it_is_gone(probe, pro
         msg.linear.x, msg.angular.z = 0.5, 1.5
         for _ in range(10):
             rogue.publish(msg)
-    matched(probe, rogue, 1, also=flood)      # the controller
+    probe.matched(rogue, 1, also=flood)      # the controller
     t_rogue = time.monotonic()
     drive(probe, cmd, 1.5, also=flood)
     window = [(s, m) for s, m in volts.items if s >= t_rogue]
@@ -163,7 +152,7 @@ def test_a_stopped_sim_clock_cannot_keep_a_command_fresh(probe, procs):
     plant.proc.wait(5)
     t_kill = time.monotonic()
     twin = probe.publisher(JointState, 'joint_states', SENSOR_QOS)
-    matched(probe, twin, 2, also=lambda: twin.publish(last))
+    probe.matched(twin, 2, also=lambda: twin.publish(last))
     end = max(t_kill + 2.0, time.monotonic() + 1.5)
     while time.monotonic() < end:
         twin.publish(last)

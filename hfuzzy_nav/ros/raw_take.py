@@ -21,6 +21,7 @@ raw subscription with the same callback (`gil_free` says which).
 """
 import collections
 import ctypes
+import functools
 import os
 import threading
 
@@ -46,8 +47,10 @@ class _Uint8Array(ctypes.Structure):      # rcutils_uint8_array_t = rcl_serializ
                 ('buffer_capacity', ctypes.c_size_t), ('allocator', _Allocator)]
 
 
+@functools.lru_cache(maxsize=1)
 def _libraries():
-    """(rcl, rcutils) with the three functions typed; rclpy has loaded both."""
+    """(rcl, rcutils) with the three functions typed; rclpy has loaded both.
+    Once per process (an OSError is not cached: each caller falls back)."""
     rcl, rcutils = ctypes.CDLL('librcl.so'), ctypes.CDLL('librcutils.so')
     rcutils.rcutils_get_default_allocator.restype = _Allocator
     rcutils.rcutils_uint8_array_init.argtypes = [ctypes.POINTER(_Uint8Array), ctypes.c_size_t,
