@@ -63,6 +63,24 @@ def test_a_source_overtaking_a_slower_one_stays_refused_never_acts_on_the_other(
     assert lock.arrived(source + 2) and lock.fault is None
 
 
+def test_a_second_source_before_the_count_shows_it_does_not_keep_the_lock():
+    """The count is sampled (10 Hz): a flood's first message is taken for a
+    restart, but the old numbers going on show two sources, and the lock
+    goes back to the first; the flood is refused from then on."""
+    lock = SourceLock('cmd_vel')
+    lock.publishers(1)
+    assert lock.arrived(300)
+    assert lock.arrived(1) and lock.relocks == 1      # one message: a restart, as far as known
+    assert lock.arrived(301) and lock.seen_several    # the old numbers go on: two sources
+    assert lock.last_sequence == 301
+    assert not lock.arrived(2) and not lock.arrived(3)
+    assert lock.arrived(302)                          # the first source, acted on
+    lock.publishers(2)
+    assert not lock.arrived(303) and not lock.arrived(4)
+    lock.publishers(1)                                # the flood has gone
+    assert lock.arrived(304) and lock.fault is None
+
+
 def test_the_twin_of_a_dead_source_stays_refused_until_reset():
     lock = SourceLock('joint_states')
     lock.publishers(1)
