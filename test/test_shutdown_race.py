@@ -1,7 +1,8 @@
 """Short launches in a row all end with exit 0: a SIGINT landing inside
 rclpy's message take no longer fails the run (scripts/launch-soak runs 50),
 and a second SIGINT during the cleanup (Ctrl-C under `ros2 launch`: the
-terminal's and then launch's own) does not break it."""
+terminal's and then launch's own) does not break it. SIGUSR1 (the launcher's
+last word to a node that did not stop) prints its stacks and changes nothing."""
 import signal
 import subprocess
 import sys
@@ -99,3 +100,26 @@ def test_short_launches_in_a_row_all_end_cleanly(tmp_path):
         if out.returncode != 0:
             failures.append(out.stderr.strip().splitlines()[-1:])
     assert not failures, failures
+
+
+def test_sigusr1_prints_every_threads_stack_and_the_node_goes_on(tmp_path):
+    """What the launcher sends a node that did not stop, before SIGKILL: the
+    log then says where it hung. The node keeps running and stops as usual."""
+    node = NodeProc('hfuzzy_nav.ros.velocity_controller', log_dir=tmp_path)
+    try:
+        deadline = time.monotonic() + 30.0
+        while 'active' not in node.output():
+            assert node.proc.poll() is None and time.monotonic() < deadline, node.output()
+            time.sleep(0.05)
+        node.proc.send_signal(signal.SIGUSR1)
+        while 'most recent call first' not in node.output():
+            assert time.monotonic() < deadline, node.output()
+            time.sleep(0.05)
+        time.sleep(0.3)
+        assert node.proc.poll() is None
+        out = node.output()
+        assert 'Current thread' in out and 'spin' in out, out
+        node.proc.send_signal(signal.SIGINT)
+        assert node.wait(15) == 0, node.output()
+    finally:
+        node.stop()

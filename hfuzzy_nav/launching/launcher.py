@@ -87,7 +87,8 @@ def pid_alive(pid):
 
 
 def stop_processes(procs, timeout_s=STOP_TIMEOUT_S):
-    """SIGINT every process, then SIGTERM, then SIGKILL; returns {name: exit code}."""
+    """SIGINT every process, then SIGTERM, then SIGKILL; returns {name: exit code}.
+    Before the SIGKILL, SIGUSR1: a node prints its threads' stacks to its log."""
     for p in procs:
         p.stopping = True
         if p.proc.poll() is None:
@@ -102,6 +103,10 @@ def stop_processes(procs, timeout_s=STOP_TIMEOUT_S):
         alive = [p for p in procs if p.proc.poll() is None]
         if not alive or sig is None:
             break
+        if sig == signal.SIGKILL:
+            for p in alive:
+                p.proc.send_signal(signal.SIGUSR1)
+            time.sleep(0.5)
         for p in alive:
             p.proc.send_signal(sig)
     for p in procs:

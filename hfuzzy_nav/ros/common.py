@@ -1,6 +1,7 @@
 """What every hfuzzy_nav node process shares: a base class (its parameters,
 callbacks that cannot kill the spin, counted drops, /diagnostics at 1 Hz),
 bounds on what arrives, and a main() that starts, spins and stops cleanly."""
+import faulthandler
 import functools
 import math
 import os
@@ -283,6 +284,9 @@ def run(node_class, args=None):
         print(f'[{name}] error: {problem}', file=sys.stderr)
         return 2
     stop_signals = _catch_stop_signals()
+    # SIGUSR1 prints every thread's Python stack to the log: what a launcher
+    # sends a node that did not stop, before it kills it.
+    faulthandler.register(signal.SIGUSR1, all_threads=True)
     try:
         rclpy.init(args=args)
     except Exception as exc:  # noqa: BLE001 - rcl's parse errors come as several types
