@@ -50,6 +50,23 @@ PathPublisherNode.destroy_node = destroy_node
 sys.exit(common.run(PathPublisherNode, ['x']))
 """
 
+HUNG_TEARDOWN = """
+import os, signal, sys, time
+import rclpy
+from hfuzzy_nav.ros import common
+from hfuzzy_nav.ros.path_publisher import PathPublisherNode
+
+def spin(node):
+    os.kill(os.getpid(), signal.SIGINT)
+
+def destroy_node(self):
+    time.sleep(60)          # DDS teardown that never returns
+
+rclpy.spin = spin
+PathPublisherNode.destroy_node = destroy_node
+sys.exit(common.run(PathPublisherNode, ['x']))
+"""
+
 
 def race(kind):
     return subprocess.run([sys.executable, '-c', RACE, kind], capture_output=True, text=True,
@@ -123,3 +140,18 @@ def test_sigusr1_prints_every_threads_stack_and_the_node_goes_on(tmp_path):
         assert node.wait(15) == 0, node.output()
     finally:
         node.stop()
+
+
+def test_a_teardown_that_hangs_ends_the_process_with_its_stacks():
+    """Past its cleanup a node exits within TEARDOWN_TIMEOUT_S, with status
+    TEARDOWN_HUNG_EXIT (the launcher warns) and its stacks, whatever DDS does."""
+    from hfuzzy_nav.ros.common import TEARDOWN_TIMEOUT_S
+    from hfuzzy_nav.ros.graph import TEARDOWN_HUNG_EXIT
+    t0 = time.monotonic()
+    out = subprocess.run([sys.executable, '-c', HUNG_TEARDOWN], capture_output=True, text=True,
+                         cwd=ROOT, timeout=60)
+    took = time.monotonic() - t0
+    assert out.returncode == TEARDOWN_HUNG_EXIT, out.stderr
+    assert 'tearing DDS down hung 3 s after the cleanup' in out.stderr
+    assert 'in destroy_node' in out.stderr, out.stderr
+    assert TEARDOWN_TIMEOUT_S <= took < TEARDOWN_TIMEOUT_S + 20.0

@@ -86,6 +86,21 @@ def pid_alive(pid):
     return state != 'Z'
 
 
+def check_stopped(codes, log_dir, progress, exempt=()):
+    """Raise for a node (other than those in `exempt`) that did not end
+    cleanly when stopped; one whose DDS teardown hung after its cleanup is
+    reported through `progress` only (its stop commands had gone out)."""
+    for name, code in codes.items():
+        if name in exempt or code in (0, -signal.SIGINT):
+            continue
+        log = Path(log_dir) / f'{name}.log'
+        if code == graph.TEARDOWN_HUNG_EXIT:
+            progress(f'warning: node {name} hung tearing DDS down after its cleanup, and exited '
+                     f'without it (stacks in {log})')
+            continue
+        raise HfuzzyError(f'node {name} exited with status {code} when stopped (log: {log})')
+
+
 def stop_processes(procs, timeout_s=STOP_TIMEOUT_S):
     """SIGINT every process, then SIGTERM, then SIGKILL; returns {name: exit code}.
     Before the SIGKILL, SIGUSR1: a node prints its threads' stacks to its log."""
@@ -283,11 +298,7 @@ class Launch:
             rclpy.try_shutdown(context=context)
             for sig, handler in handlers.items():
                 signal.signal(sig, handler)
-        bad = {n: c for n, c in codes.items() if c not in (0, -signal.SIGINT)}
-        if bad:
-            name, code = next(iter(bad.items()))
-            raise HfuzzyError(f'node {name} exited with status {code} when stopped '
-                              f'(log: {self.log_dir / (name + ".log")})')
+        check_stopped(codes, self.log_dir, self.progress)
         return self.result(monitor, start, end, wall, counts, stats_file)
 
     def wait_until(self, condition, timeout_s, what):

@@ -7,6 +7,7 @@ import math
 import os
 import signal
 import sys
+import threading
 import traceback
 
 import rclpy
@@ -18,7 +19,7 @@ from rclpy.lifecycle import LifecycleNode, TransitionCallbackReturn
 from hfuzzy_nav.core.config import load_yaml
 from hfuzzy_nav.core.errors import ConfigError
 from hfuzzy_nav.core.input_sources import SourceLock
-from hfuzzy_nav.ros.graph import PARENT_PID_ENV, domain_id_problem
+from hfuzzy_nav.ros.graph import PARENT_PID_ENV, TEARDOWN_HUNG_EXIT, domain_id_problem
 from hfuzzy_nav.ros.parameters import StartupError, declare, refuse_unknown_overrides
 from hfuzzy_nav.ros.qos import CONTROL_QOS
 
@@ -30,6 +31,11 @@ SEQUENCE_UNSUPPORTED = 2 ** 63  # rmw gives UINT64_MAX where it has no sequence 
 # time): above the /clock period of the slowest simulation (10 ms of sim time
 # at real_time_factor 0.05 is 0.2 s), below the command timeouts' defaults.
 CLOCK_STALL_S = 0.25
+# Once a node's own cleanup (finalise: the stop commands, the files) is done,
+# tearing DDS down may take this long before the node exits without it
+# (graph.TEARDOWN_HUNG_EXIT, its stacks in the log); the launcher warns of it.
+# A CI run saw a node hang after SIGINT until killed, its log silent.
+TEARDOWN_TIMEOUT_S = 3.0
 
 
 def guarded(node, callback, what):
@@ -259,6 +265,21 @@ def _catch_stop_signals():
     return seen
 
 
+def _bound_the_teardown(name):
+    """Exit with TEARDOWN_HUNG_EXIT, stacks printed, if the process is still
+    here TEARDOWN_TIMEOUT_S from now; faulthandler's own thread (which needs
+    no GIL) ends it with status 1 if even that cannot run."""
+    def hung():
+        print(f'[{name}] tearing DDS down hung {TEARDOWN_TIMEOUT_S:g} s after the cleanup: '
+              'exiting without it; the stacks:', file=sys.stderr, flush=True)
+        faulthandler.dump_traceback(all_threads=True)
+        os._exit(TEARDOWN_HUNG_EXIT)
+    timer = threading.Timer(TEARDOWN_TIMEOUT_S, hung)
+    timer.daemon = True
+    timer.start()
+    faulthandler.dump_traceback_later(TEARDOWN_TIMEOUT_S + 2.0, exit=True)
+
+
 def _params_files(argv):
     """The files of --params-file arguments after --ros-args."""
     ros = argv[argv.index('--ros-args') + 1:] if '--ros-args' in argv else []
@@ -315,6 +336,8 @@ def run(node_class, args=None):
     finally:
         if node is not None:
             node.finalise()
+        _bound_the_teardown(name)
+        if node is not None:
             node.destroy_node()
         if rclpy.ok():
             rclpy.try_shutdown()

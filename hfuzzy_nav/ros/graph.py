@@ -20,6 +20,7 @@ PACKAGE = 'hfuzzy_nav'
 MODES = ('position', 'velocity')
 OVERLOAD_RATIO = 0.9   # achieved below this share of the requested real-time factor: behind
 PARENT_PID_ENV = 'HFUZZY_NAV_PARENT_PID'   # set by a launcher: its nodes stop when it is gone
+TEARDOWN_HUNG_EXIT = 3   # a node's exit status when DDS teardown hung after its cleanup (ros/common.py)
 GRAPH_TOPICS = ['joint_states', 'ground_truth/odom', 'odom', 'cmd_vel', 'cmd_vel_in',
                 'wheel_voltages', 'reference_path', 'followed_path', '/clock', '/tf', '/diagnostics']
 JOINT_NAMES = (

@@ -16,7 +16,8 @@ from hfuzzy_nav.core.errors import ConfigError, HfuzzyError
 from hfuzzy_nav.core.excitation_profiles import Excitation
 from hfuzzy_nav.ros import graph
 from hfuzzy_nav.ros.graph import PARENT_PID_ENV, LaunchedNode
-from hfuzzy_nav.launching.launcher import NodeProcess, command_line, stop_processes, write_run_params
+from hfuzzy_nav.launching.launcher import (NodeProcess, check_stopped, command_line, stop_processes,
+                                          write_run_params)
 
 RECORDED_TOPICS = ('wheel_voltages', 'wheel_voltages_applied', 'joint_states')
 STARTUP_TIMEOUT_S = 60.0      # the node waits for joint_states and its subscribers this long at most
@@ -180,11 +181,7 @@ class Excite:
             codes = stop_processes(self.procs)
             for sig, handler in handlers.items():
                 signal.signal(sig, handler)
-        bad = {n: c for n, c in codes.items() if n != 'excitation' and c not in (0, -signal.SIGINT)}
-        if bad:
-            name, code = next(iter(bad.items()))
-            raise HfuzzyError(f'node {name} exited with status {code} when stopped '
-                              f'(log: {self.log_dir / (name + ".log")})')
+        check_stopped(codes, self.log_dir, self.progress, exempt=('excitation',))
         out = {'status': status, 'log_dir': str(self.log_dir), 'bag': None, 'bag_counts': {},
                'excitation_log': excitation.log_path.read_text(errors='replace').strip()}
         if self.record_dir:
