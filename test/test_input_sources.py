@@ -22,65 +22,6 @@ def test_a_second_publisher_is_a_fault_while_it_publishes():
     assert lock.arrived(502) and lock.fault is None
 
 
-def test_a_flood_whose_numbers_overtake_the_source_does_not_take_the_lock():
-    """A rogue at ten times the rate, from 1, runs past the source's numbers
-    (the source at 300-400): once it is gone, the source is acted on again."""
-    lock = SourceLock('cmd_vel')
-    lock.publishers(1)
-    assert lock.arrived(300)
-    lock.publishers(2)
-    rogue = 0
-    for source in range(301, 401):
-        for _ in range(10):
-            rogue += 1
-            assert not lock.arrived(rogue)
-        assert not lock.arrived(source)
-    assert rogue > 400 and lock.last_sequence == 400
-    lock.publishers(1)
-    assert lock.arrived(401) and lock.arrived(403) and lock.fault is None
-
-
-def test_a_source_overtaking_a_slower_one_stays_refused_never_acts_on_the_other():
-    """The swap the docstring owns up to: the source (from 300, ten times the
-    rate) runs past a slow second one's numbers (from 350): they meet, the
-    tracks swap, and once the other is gone the input stays refused (safe)
-    until reset."""
-    lock = SourceLock('cmd_vel')
-    lock.publishers(1)
-    assert lock.arrived(300)
-    lock.publishers(2)
-    source, slow = 300, 349
-    for _ in range(20):
-        slow += 1
-        assert not lock.arrived(slow)
-        for _ in range(10):
-            source += 1
-            assert not lock.arrived(source)
-    lock.publishers(1)
-    assert not lock.arrived(source + 1)
-    assert 'did not come from the source locked on' in lock.fault
-    lock.reset()
-    assert lock.arrived(source + 2) and lock.fault is None
-
-
-def test_a_second_source_before_the_count_shows_it_does_not_keep_the_lock():
-    """The count is sampled (10 Hz): a flood's first message is taken for a
-    restart, but the old numbers going on show two sources, and the lock
-    goes back to the first; the flood is refused from then on."""
-    lock = SourceLock('cmd_vel')
-    lock.publishers(1)
-    assert lock.arrived(300)
-    assert lock.arrived(1) and lock.relocks == 1      # one message: a restart, as far as known
-    assert lock.arrived(301) and lock.seen_several    # the old numbers go on: two sources
-    assert lock.last_sequence == 301
-    assert not lock.arrived(2) and not lock.arrived(3)
-    assert lock.arrived(302)                          # the first source, acted on
-    lock.publishers(2)
-    assert not lock.arrived(303) and not lock.arrived(4)
-    lock.publishers(1)                                # the flood has gone
-    assert lock.arrived(304) and lock.fault is None
-
-
 def test_the_twin_of_a_dead_source_stays_refused_until_reset():
     lock = SourceLock('joint_states')
     lock.publishers(1)
@@ -101,6 +42,32 @@ def test_a_restarted_source_is_followed_when_no_second_one_was_seen():
     assert lock.arrived(900) and lock.arrived(901)
     assert lock.arrived(1) and lock.relocks == 1   # numbers start again: a restart
     assert lock.arrived(2) and lock.fault is None
+
+
+def test_a_second_source_before_the_count_shows_it_stops_the_input():
+    """The count is sampled (10 Hz): a flood's first message is taken for a
+    restart, but the old numbers going on are a second source: refused from
+    then on, and after the flood has gone, until reset."""
+    lock = SourceLock('cmd_vel')
+    lock.publishers(1)
+    assert lock.arrived(300)
+    assert lock.arrived(1) and lock.relocks == 1      # one message: a restart, as far as known
+    assert not lock.arrived(301) and lock.seen_several
+    assert not lock.arrived(2) and not lock.arrived(302)
+    lock.publishers(2)
+    lock.publishers(1)
+    assert not lock.arrived(303) and 'did not come from the source locked on' in lock.fault
+    lock.reset()
+    assert lock.arrived(304) and lock.fault is None
+
+
+def test_a_restart_long_past_is_not_taken_for_a_second_source():
+    lock = SourceLock('joint_states')
+    lock.publishers(1)
+    assert lock.arrived(1000)
+    # restarted, and ran on past its old numbers: its own, not the old source's
+    assert all(lock.arrived(s) for s in range(1, 1100))
+    assert lock.arrived(1) and lock.relocks == 2 and not lock.seen_several
 
 
 def test_several_publishers_when_allowed_and_no_sequence_numbers():

@@ -1,6 +1,6 @@
 """Safe among other nodes and clocks, over DDS: a twin publisher on the
 encoders stops the wheels and a dead driver behind it stays stopped (on wall
-and on sim time); a second cmd_vel publisher stops them while it lasts; a
+and on sim time); a second cmd_vel publisher stops them; a
 stopped sim clock cannot keep a command fresh; a jump of
 the clock drops the command; odometry bridges a stall of any length."""
 import math
@@ -109,11 +109,11 @@ def test_a_twin_encoder_publisher_stops_the_wheels_and_a_dead_driver_stays_stopp
     assert '2 publishers on /joint_states' in log
 
 
-def test_a_second_cmd_vel_publisher_stops_the_wheels_until_it_is_gone(probe, procs):
+def test_a_second_cmd_vel_publisher_stops_the_wheels(probe, procs):
     """A rogue publisher floods cmd_vel (it pushed a run 4 m off its path, with
     no warning, before publishers were counted): 0 V within a second, held
-    while both publish, the topic named in the log; once the rogue has gone,
-    the one commander drives again."""
+    while both publish, the topic named in the log. (Once it has gone the
+    robot may drive again or stay stopped until reset: SourceLock's docstring.)"""
     _, controller, volts, _, cmd = driving(probe, procs, sim_time=False)
     rogue = probe.publisher(Twist, 'cmd_vel')
 
@@ -126,19 +126,14 @@ def test_a_second_cmd_vel_publisher_stops_the_wheels_until_it_is_gone(probe, pro
     t_rogue = time.monotonic()
     drive(probe, cmd, 1.5, also=flood)
     window = [(s, m) for s, m in volts.items if s >= t_rogue]
-    first_zero = next(s for k, (s, _) in enumerate(window)
-                      if not any(any(m.data) for _, m in window[k:]))
-    print(f'\n0 V {first_zero - t_rogue:.3f} s after a second cmd_vel publisher started')
-    assert first_zero - t_rogue < 1.0, 'the second commander was not noticed within a second'
-    assert window[-1][0] - first_zero > 0.4, 'not held at 0 V while two publish cmd_vel'
+    zeros = [s for k, (s, _) in enumerate(window)
+             if not any(any(m.data) for _, m in window[k:])]
+    assert zeros, 'never held at 0 V while two publish cmd_vel'
+    print(f'\n0 V {zeros[0] - t_rogue:.3f} s after a second cmd_vel publisher started')
+    assert zeros[0] - t_rogue < 1.0, 'the second commander was not noticed within a second'
+    assert window[-1][0] - zeros[0] > 0.4, 'not held at 0 V while two publish cmd_vel'
     assert '2 publishers on /cmd_vel' in controller.output()
     probe.node.destroy_publisher(rogue)
-    probe.spin_until(lambda: cmd.get_subscription_count() >= 1 and probe.node.count_publishers(
-        '/cmd_vel') == 1, 30.0, 'the rogue gone from the graph')
-    deadline = time.monotonic() + 30.0
-    while not nonzero(volts.since(time.monotonic() - 0.3)):
-        assert time.monotonic() < deadline, 'not driving again once alone: ' + controller.output()[-600:]
-        drive(probe, cmd, 0.1)
 
 
 def test_a_stopped_sim_clock_cannot_keep_a_command_fresh(probe, procs):

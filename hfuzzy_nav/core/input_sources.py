@@ -9,26 +9,21 @@ fault, seen two ways:
   publisher's go up by one per message (a lost message skips some), so a
   message that does not continue the sequence by at most MAX_SKIP comes
   from another source. The node locks onto one source and refuses the rest.
-  Each other source's numbers are followed too (a track each): a message
-  goes to the track it continues most closely, and on a tie to another
-  source's, so a flood whose numbers run past the locked source's does not
-  take the lock, and once it is gone the source locked on is acted on
-  again. (Without the publisher's identity, which rclpy does not give, a
-  source that overtakes a slower one's numbers swaps tracks with it: the
-  input then stays refused until reset(), still safe.)
 
-Without a second publisher seen, a broken sequence is a restarted source
-(its numbers start again): the lock moves to it, with a note; if the old
-numbers then go on, it was a second source after all (one not yet in the
-sampled count): the lock goes back and the second publisher counts as seen.
-Once a second publisher was seen, the lock never moves by itself: while
-the source locked on is silent and another goes on (the driver died behind
-a twin), the input stays refused, until `reset()` (the node's
-deactivate/activate) or the source locked on speaks again.
+Without a second publisher ever seen, a broken sequence is a restarted
+source (its numbers start again): the lock moves to it, with a note; if the
+old numbers then go on, it was a second source after all, one the sampled
+count (10 Hz) has not shown yet: a second publisher counts as seen from
+then on. Once a second publisher was seen, the lock never moves by itself:
+if the source locked on falls silent and another goes on (the driver died
+behind a twin), the input stays refused until `reset()` (the node's
+deactivate/activate). Without the publisher's identity (rclpy's callbacks
+do not give it) a flood whose numbers overtake the source's can take the
+lock while both talk: the input then stays refused once the flood has
+gone, until reset() - a stop, the safe side.
 """
 
 MAX_SKIP = 100    # messages one source may lose in a row and still be itself
-MAX_OTHER_TRACKS = 8   # other sources followed at once (the oldest forgotten first)
 
 
 class SourceLock:
@@ -37,17 +32,15 @@ class SourceLock:
         self.allow_several = allow_several
         self.count = None            # publishers in the last sample of the graph
         self.seen_several = False    # a second publisher was seen since the last reset
-        self.last_sequence = None    # the locked source's
-        self.other_tracks = []       # the last number of each other source seen
-        self.previous_lock = None    # the track locked before the last relock
-        self.refused = 0             # messages of others since the source locked on last spoke
+        self.last_sequence = None
+        self.previous_lock = None    # the numbers locked on before the last relock
+        self.refused = 0             # messages refused since the count was last above 1
         self.relocks = 0
 
     def reset(self):
         """Forget the source (the operator restarted the node's activity)."""
         self.seen_several = False
         self.last_sequence = None
-        self.other_tracks = []
         self.previous_lock = None
         self.refused = 0
 
@@ -64,44 +57,21 @@ class SourceLock:
             return True
         if not sequence:
             return self.fault is None
-        if self.last_sequence is None:
+        last = self.last_sequence
+        if last is None or last < sequence <= last + MAX_SKIP:
             self.last_sequence = sequence
             return self.fault is None
-
-        def step(previous):            # how closely `sequence` continues a track, or None
-            return sequence - previous if previous < sequence <= previous + MAX_SKIP else None
-        own = step(self.last_sequence)
-        others = [(d, k) for k, t in enumerate(self.other_tracks) if (d := step(t)) is not None]
-        closest = min(others, default=None)
-        if own is not None and (closest is None or own < closest[0]):
-            return self._locked_source_spoke(sequence)
-        if closest is not None and not self.seen_several \
-                and self.other_tracks[closest[1]] == self.previous_lock:
-            # the numbers locked on before the relock go on: two sources, not a restart
-            self.seen_several = True
-            del self.other_tracks[closest[1]]
-            self.other_tracks.append(self.last_sequence)
-            self.previous_lock = None
-            return self._locked_source_spoke(sequence)
-        if closest is None and not self.seen_several:       # the one source restarted
-            self.other_tracks = (self.other_tracks + [self.last_sequence])[-MAX_OTHER_TRACKS:]
-            self.previous_lock = self.last_sequence
-            self.last_sequence = sequence
+        previous = self.previous_lock
+        if previous is not None and previous < sequence <= previous + MAX_SKIP:
+            self.seen_several = True     # the old numbers go on: two sources, not a restart
+            self.previous_lock = sequence
+        if not self.seen_several:       # the one source restarted
+            self.previous_lock, self.last_sequence = last, sequence
             self.relocks += 1
             return self.fault is None
-        if closest is not None:
-            if self.other_tracks[closest[1]] == self.previous_lock:
-                self.previous_lock = sequence
-            self.other_tracks[closest[1]] = sequence
-        else:
-            self.other_tracks = (self.other_tracks + [sequence])[-MAX_OTHER_TRACKS:]
-        self.refused += 1
+        if self.count is None or self.count <= 1:   # while both talk, the count is the fault
+            self.refused += 1
         return False
-
-    def _locked_source_spoke(self, sequence):
-        self.last_sequence = sequence
-        self.refused = 0
-        return self.fault is None
 
     @property
     def fault(self):

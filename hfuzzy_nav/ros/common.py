@@ -273,6 +273,11 @@ def _bound_the_teardown(name):
         print(f'[{name}] tearing DDS down hung {TEARDOWN_TIMEOUT_S:g} s after the cleanup: '
               'exiting without it; the stacks:', file=sys.stderr, flush=True)
         faulthandler.dump_traceback(all_threads=True)
+        for stream in (sys.stdout, sys.stderr):
+            try:
+                stream.flush()
+            except (OSError, ValueError):
+                pass
         os._exit(TEARDOWN_HUNG_EXIT)
     timer = threading.Timer(TEARDOWN_TIMEOUT_S, hung)
     timer.daemon = True

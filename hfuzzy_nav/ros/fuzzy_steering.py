@@ -136,12 +136,14 @@ class FuzzySteeringNode(HfuzzyNode):
 
     # -- paths --------------------------------------------------------------
 
-    def finalise(self):
+    def destroy_node(self):
+        # here, not in finalise: a hang tearing the side participant down is
+        # bounded like the node's own teardown (common.run)
         for take in self.path_takes:
             take.stop()
         if self.path_side is not None:
             self.path_side.close()
-        super().finalise()
+        super().destroy_node()
 
     def admit_path(self, head, _length):
         """On the taker thread, from the first bytes: whether to copy the whole path."""

@@ -13,7 +13,7 @@ The subscription may live in a DDS participant of its own (SideParticipant):
 the participant that receives a message also reassembles it, and 72 MB
 arriving in the node's own participant held up its other subscriptions: a
 100 Hz stream's longest gap was 0.08-0.09 s, against 0.013-0.017 s with the
-path in a side participant (test_raw_take.py; the same in separate processes,
+path in a side participant (test_raw_take.py, and in separate processes,
 three of each, interleaved).
 
 Where the rcl libraries cannot be reached through ctypes, it is an ordinary
@@ -27,6 +27,7 @@ import threading
 
 import rclpy
 from rclpy.callback_groups import CallbackGroup
+from rclpy.parameter import Parameter
 
 HEAD_BYTES = 4096      # what `admit` sees of each message
 POLL_S = 0.005         # between takes when nothing came: a message waits at most this
@@ -86,15 +87,18 @@ def gil_free_available():
 class SideParticipant:
     """A node `<node's name>_<suffix>` in the node's namespace, in a context
     (so a DDS participant) of its own, for subscriptions that only a taker
-    thread takes: it has no executor, no parameters, no /rosout and no clock.
-    Its topics are given fully resolved, by the node they serve."""
+    thread takes: nothing spins it, so it offers no services (no parameter
+    or type-description services), no /rosout and no clock. Its topics are
+    given fully resolved, by the node they serve."""
 
     def __init__(self, node, suffix):
         self.context = rclpy.Context()
         self.context.init(args=[])          # not the process's --ros-args: no remap applies twice
         self.node = rclpy.create_node(f'{node.get_name()}_{suffix}', namespace=node.get_namespace(),
                                       context=self.context, use_global_arguments=False,
-                                      enable_rosout=False, start_parameter_services=False)
+                                      enable_rosout=False, start_parameter_services=False,
+                                      parameter_overrides=[Parameter(
+                                          'start_type_description_service', value=False)])
 
     def close(self):
         """After every RawTake on it has stopped."""

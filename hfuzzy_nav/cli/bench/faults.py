@@ -1,6 +1,7 @@
 """`hfuzzy-nav bench faults`: the fault campaign."""
 
-HELP = 'the fault campaign: dead nodes, a killed launcher, hostile inputs (about 2 minutes)'
+HELP = ('the fault campaign: dead nodes, a killed launcher, stalls, a restarted clock, '
+        'second publishers, a huge path, hostile inputs (about 3.5 minutes)')
 
 
 def add_arguments(parser):
