@@ -67,14 +67,17 @@ SLOW = {
 # Modules whose tests time a live node graph (rates, latencies, tracking,
 # reaction times). scripts/test runs the suite on two pytest-xdist workers, a
 # module to a worker; these all go to one (the group `graph`), so that no two
-# graphs ever share the two cores: the other worker runs the rest.
+# timed graphs ever share the two cores: the other worker runs the rest (and
+# test_shutdown_race's untimed launches, niced). This group is the suite's
+# critical path: 695 s of tests against the other worker's 520 s (measured,
+# --durations=0, one full run).
 TIMED_GRAPH_MODULES = {
-    'test_bag_repair.py', 'test_baselines.py', 'test_diagnostics.py', 'test_diff_drive_base.py',
+    'test_bag_repair.py', 'test_diagnostics.py', 'test_diff_drive_base.py',
     'test_diff_drive_sim.py', 'test_excitation_node.py', 'test_excite_identify_loop.py',
     'test_faults.py', 'test_follow_path.py', 'test_fuzzy_steering_node.py',
     'test_fuzzy_steering_paths.py', 'test_graph_end_to_end.py', 'test_namespaces.py',
     'test_odometry_node.py', 'test_player.py', 'test_recorded_run.py', 'test_robot_launch_file.py',
-    'test_shared_graph.py', 'test_shutdown_race.py', 'test_velocity_controller_drivers.py',
+    'test_shared_graph.py', 'test_velocity_controller_drivers.py',
     'test_velocity_controller_node.py',
 }
 
@@ -85,7 +88,8 @@ LONG_MODULES = {
     'test_bag_fuzz.py': 53, 'test_batch_sim.py': 43, 'test_identification.py': 36,
     'test_goal_storm.py': 23, 'test_metrics_regression.py': 25, 'test_bad_parameters.py': 19,
     'test_tuning.py': 18, 'test_calibration.py': 17, 'test_nearest.py': 15, 'test_bench.py': 12,
-    'test_identify_command.py': 12, 'test_bag_cli_errors.py': 10,
+    'test_identify_command.py': 12, 'test_bag_cli_errors.py': 10, 'test_shutdown_race.py': 30,
+    'test_baselines.py': 16,
     'test_colcon_build.py': 87,   # with scripts/ros2-tools from scratch: setup + call, two workers
 }
 

@@ -64,16 +64,3 @@ def test_baselines_are_selectable_on_the_command_line(tmp_path):
                          cwd=ROOT, timeout=60)
     assert out.returncode == 0, out.stderr
     assert json.loads((tmp_path / 'k.json').read_text())['max_position_error_m'] < 0.05
-
-
-def test_baseline_runs_as_the_steering_of_the_node_graph(tmp_path):
-    out = subprocess.run([sys.executable, '-m', 'hfuzzy_nav.cli', 'launch', 's_curve', '--controller',
-                          'kanayama', '--rate', '2', '--duration', '8', '--json', tmp_path / 'g.json',
-                          '--log-dir', tmp_path / 'logs'], capture_output=True, text=True, cwd=ROOT,
-                         timeout=120)
-    assert out.returncode == 0, out.stdout + out.stderr
-    m = json.loads((tmp_path / 'g.json').read_text())
-    # 0.0087 m in process; over DDS at rate 2 a loaded machine lags the loop
-    # (0.076 m measured in a full-suite run): the bound says it tracks at all
-    assert m['controller'] == 'kanayama' and m['max_position_error_m'] < 0.15
-    assert (tmp_path / 'logs' / 'fuzzy_steering.log').is_file()

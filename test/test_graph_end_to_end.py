@@ -1,5 +1,6 @@
 """The s_curve through the whole node graph, each node a process, over DDS in
-this run's own domain: close to the in-process figure, every process gone."""
+this run's own domain: close to the in-process figure, every process gone;
+the velocity-mode profile; a baseline as the graph's steering."""
 import json
 import re
 import subprocess
@@ -62,3 +63,13 @@ def test_velocity_mode_tracks_the_fig_6_profile_through_the_graph(tmp_path):
     assert graph['rates_hz']['cmd_vel'] > 50.0  # the profile was relayed as cmd_vel
     assert not any(pid_alive(p) for p in started_pids(out.stdout))
 
+
+def test_baseline_runs_as_the_steering_of_the_node_graph(tmp_path):
+    out = launch('s_curve', '--controller', 'kanayama', '--rate', '2', '--duration', '8',
+                 '--json', tmp_path / 'g.json', '--log-dir', tmp_path / 'logs', timeout=120)
+    assert out.returncode == 0, out.stdout + out.stderr
+    m = json.loads((tmp_path / 'g.json').read_text())
+    # 0.0087 m in process; over DDS at rate 2 a loaded machine lags the loop
+    # (0.076 m measured in a full-suite run): the bound says it tracks at all
+    assert m['controller'] == 'kanayama' and m['max_position_error_m'] < 0.15
+    assert (tmp_path / 'logs' / 'fuzzy_steering.log').is_file()

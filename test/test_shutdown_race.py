@@ -111,7 +111,10 @@ def test_a_second_sigint_while_the_node_exits_does_not_kill_it(gap_s, tmp_path):
 def test_short_launches_in_a_row_all_end_cleanly(tmp_path):
     failures = []
     for k in range(RUNS):
-        out = subprocess.run([sys.executable, '-m', 'hfuzzy_nav.cli', 'launch', 's_curve',
+        # niced: this module runs beside the timed graphs (test/conftest.py), and
+        # what it checks is how the runs end, not how fast they go
+        out = subprocess.run(['nice', '-n', '10', sys.executable, '-m', 'hfuzzy_nav.cli',
+                              'launch', 's_curve',
                               '--duration', '1', '--rate', '2', '--log-dir', tmp_path / f'r{k}'],
                              capture_output=True, text=True, cwd=ROOT, timeout=120)
         if out.returncode != 0:
