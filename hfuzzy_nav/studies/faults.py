@@ -1,13 +1,14 @@
-"""`hfuzzy-nav bench faults`: a fault campaign against the node graph, each
-node a process over DDS. Node faults: a node killed mid-run (SIGKILL), timed
-from the kill to 0 V at the wheels, with the distance the robot still went.
-Launcher faults: SIGKILL, SIGTERM and SIGHUP to `hfuzzy-nav launch`, timed
-to every node gone. Graph faults: odometry stalled (SIGSTOP), the plant
-restarted (/clock back to 0), a second cmd_vel publisher, a second launch on
-the domain, a 1,000,000-pose path, each timed or measured against ground
-truth. Topic faults: hostile messages on every input while the S-curve runs, checking that no node publishes a non-finite or out-of-range
-value and that tracking stays within 10 % of a fault-free run. Injected
-messages carry a mark, so they are told apart from what the nodes publish."""
+"""`hfuzzy-nav bench faults`: a fault campaign against the node graph, each node
+a process over DDS. Node faults: a node killed mid-run (SIGKILL), timed from
+the kill to 0 V at the wheels, with the distance the robot still went.
+Launcher faults: SIGKILL, SIGTERM and SIGHUP to `hfuzzy-nav launch`, timed to
+every node gone. Graph faults: odometry stalled (SIGSTOP), the plant restarted
+(/clock back to 0), a second cmd_vel publisher, a second launch on the domain,
+a 1,000,000-pose path, each timed or measured against ground truth. Topic
+faults: hostile messages on every input while the S-curve runs, checking that
+no node publishes a non-finite or out-of-range value and that tracking stays
+within 10 % of a fault-free run. Injected messages carry a mark, so they are
+told apart from what the nodes publish."""
 import os
 import re
 import signal
