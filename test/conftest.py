@@ -69,8 +69,8 @@ SLOW = {
 # module to a worker; these all go to one (the group `graph`), so that no two
 # timed graphs ever share the two cores: the other worker runs the rest (and
 # test_shutdown_race's untimed launches, niced). This group is the suite's
-# critical path: 695 s of tests against the other worker's 520 s (measured,
-# --durations=0, one full run).
+# critical path: 636 s of tests against the other worker's 598 s (measured,
+# --durations=0, one fresh-clone run).
 TIMED_GRAPH_MODULES = {
     'test_bag_repair.py', 'test_diagnostics.py', 'test_diff_drive_base.py',
     'test_diff_drive_sim.py', 'test_excitation_node.py', 'test_excite_identify_loop.py',

@@ -19,7 +19,9 @@ def context():
     rclpy.try_shutdown(context=context)
 
 
-def slow_callback_node(context, started, finished, seconds):
+def slow_callback_node(context, seconds):
+    """(node, executor, started, finished): a timer whose first call takes `seconds`."""
+    started, finished = threading.Event(), threading.Event()
     node = rclpy.create_node('slow', context=context)
 
     def slow():
@@ -30,13 +32,12 @@ def slow_callback_node(context, started, finished, seconds):
     node.create_timer(0.01, slow)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)
-    return node, executor
+    return node, executor, started, finished
 
 
 def test_rclpys_shutdown_returns_while_a_callback_still_runs(context):
     """The premise: if this fails, rclpy's shutdown waits and SpinThread could go."""
-    started, finished = threading.Event(), threading.Event()
-    node, executor = slow_callback_node(context, started, finished, 0.5)
+    node, executor, started, finished = slow_callback_node(context, 0.5)
     thread = threading.Thread(target=executor.spin, daemon=True)
     thread.start()
     assert started.wait(10.0)
@@ -47,8 +48,7 @@ def test_rclpys_shutdown_returns_while_a_callback_still_runs(context):
 
 
 def test_stop_waits_for_the_callback_in_progress(context):
-    started, finished = threading.Event(), threading.Event()
-    node, executor = slow_callback_node(context, started, finished, 0.3)
+    node, executor, started, finished = slow_callback_node(context, 0.3)
     spinner = SpinThread(executor)
     assert started.wait(10.0)
     assert spinner.stop()
@@ -58,8 +58,7 @@ def test_stop_waits_for_the_callback_in_progress(context):
 
 
 def test_stop_gives_up_on_a_callback_that_does_not_end(context):
-    started, finished = threading.Event(), threading.Event()
-    node, executor = slow_callback_node(context, started, finished, 1.0)
+    node, executor, started, finished = slow_callback_node(context, 1.0)
     spinner = SpinThread(executor)
     assert started.wait(10.0)
     assert not spinner.stop(timeout_s=0.1)

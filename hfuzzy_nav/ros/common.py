@@ -34,7 +34,7 @@ CLOCK_STALL_S = 0.25
 # Once a node's own cleanup (finalise: the stop commands, the files) is done,
 # tearing DDS down may take this long before the node exits without it
 # (graph.TEARDOWN_HUNG_EXIT, its stacks in the log); the launcher warns of it.
-# A CI run saw a node hang after SIGINT until killed, its log silent.
+# A node has been seen to hang after SIGINT under load, until killed.
 TEARDOWN_TIMEOUT_S = 3.0
 
 
