@@ -34,10 +34,19 @@ def graph(probe, procs):
     volts = []     # (arrival time, [left_V, right_V])
     probe.node.create_subscription(Float64MultiArray, 'wheel_voltages',
                                    lambda m: volts.append((time.monotonic(), list(m.data))), 10)
-    odom = probe.subscribe(Odometry, 'odom')   # an untimed goal needs the robot's pose:
-    # without odometry fuzzy_steering refuses it ("no odometry yet"), seen on a loaded box
-    probe.spin_until(lambda: client.server_is_ready() and truth and volts and len(odom) >= 5, 60.0,
-                     'the graph, its odometry and the follow_path server')
+    # An untimed goal needs the robot's pose: without odometry fuzzy_steering
+    # refuses it ("no odometry yet"). The probe having odom does not mean the
+    # steering has (discovery is per pair, seen on a loaded box): wait until
+    # the steering's own /diagnostics says it has had some.
+    from diagnostic_msgs.msg import DiagnosticArray
+    diagnostics = probe.subscribe(DiagnosticArray, '/diagnostics')
+
+    def steering_has_odom():
+        return any(s.hardware_id == 'fuzzy_steering' and any(
+            kv.key == 'odom wall age s' and kv.value != 'never' for kv in s.values)
+            for d in diagnostics for s in d.status)
+    probe.spin_until(lambda: client.server_is_ready() and truth and volts and steering_has_odom(),
+                     60.0, 'the graph, the steering\'s odometry and the follow_path server')
     yield client, truth, volts
     client.destroy()
 
